@@ -1,0 +1,51 @@
+"""Scalar two-link dynamics for the compiled loop (numba).
+
+The plant of one arm is the row of 9 lumped numbers ``PLANT_FIELDS`` (see
+``docs/architecture.md`` and :meth:`armlab.model.TwoLinkArm.lumped`):
+
+    M11 = a1 + a2 + 2 a3 cos q2,  M12 = a2 + a3 cos q2,  M22 = a2,   h = a3 sin q2
+    C qd = [-h qd2 (2 qd1 + qd2),  h qd1^2]
+    G    = [g1 cos q1 + g2 cos(q1 + q2),  g2 cos(q1 + q2)]     (g1 = g p4, g2 = g p5)
+    F    = b qd + fc sign(qd)
+
+which is thesis eq. 3.20 with the corrections of SPEC errata 1 and 9, generalised to links
+with centre-of-mass offsets, inertias and a tip payload.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+PLANT_FIELDS = ("a1", "a2", "a3", "g1", "g2", "b1", "b2", "fc1", "fc2")
+
+
+def plant_row(arm) -> np.ndarray:
+    """Return the 9 lumped plant numbers of ``arm`` in ``PLANT_FIELDS`` order."""
+    a1, a2, a3, p4, p5 = arm.lumped()
+    return np.array(
+        [a1, a2, a3, arm.g * p4, arm.g * p5, arm.b1, arm.b2, arm.fc1, arm.fc2], dtype=np.float64
+    )
+
+
+@njit(cache=True, inline="always")
+def sgn(x: float) -> float:
+    """Sign of ``x`` as a float (0 at 0), branch-free."""
+    return (1.0 if x > 0.0 else 0.0) - (1.0 if x < 0.0 else 0.0)
+
+
+@njit(cache=True, inline="always")
+def accel(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, c1, s2, c2, c12, qd1, qd2, u1, u2):
+    """Joint accelerations (rad/s^2) of the arm under the generalised torque ``u`` (N m).
+
+    ``u = tau + d``; friction, Coulomb and gravity terms are subtracted here.  Solves
+    ``M qdd = u - C qd - G - F`` with the explicit inverse of the 2x2 mass matrix.
+    """
+    m12 = a2 + a3 * c2
+    m11 = a1 + m12 + a3 * c2
+    h = a3 * s2
+    gg2 = g2 * c12
+    r1 = u1 + h * qd2 * (qd1 + qd1 + qd2) - g1 * c1 - gg2 - b1 * qd1 - fc1 * sgn(qd1)
+    r2 = u2 - h * qd1 * qd1 - gg2 - b2 * qd2 - fc2 * sgn(qd2)
+    inv_det = 1.0 / (m11 * a2 - m12 * m12)
+    return (a2 * r1 - m12 * r2) * inv_det, (m11 * r2 - m12 * r1) * inv_det

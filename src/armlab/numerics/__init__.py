@@ -1,0 +1,1 @@
+"""Scalar numerics for compiled loops: vectorisable sin/cos, counter-based random numbers."""

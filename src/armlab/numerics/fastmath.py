@@ -1,0 +1,53 @@
+"""Scalar math for the compiled loop that the compiler can vectorise.
+
+numba has no vector math library on every machine, so ``math.sin`` / ``math.cos`` stay
+scalar libm calls inside a loop over arms.  :func:`sincos` is a branch-free polynomial
+(Cody-Waite range reduction by pi/2 in three parts, then the Cephes minimax polynomials
+on [-pi/4, pi/4]) that LLVM turns into SIMD code.  Its error is below 2.5e-16 absolute for
+``|x| < 1e5`` rad, checked against ``math.sin`` in the tests.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+# pi/2 split in three parts (Cephes DP1..DP3 doubled); the first two have short mantissas
+# so that n * PIO2_1 and n * PIO2_2 are exact for the n that occur.
+_PIO2_1 = 1.57079625129699707031e0
+_PIO2_2 = 7.54978941586159635336e-8
+_PIO2_3 = 5.39030285815811905290e-15
+_TWO_OVER_PI = 0.636619772367581343076
+
+# Cephes sin.c coefficients, valid on |z| <= pi/4.
+_S0 = 1.58962301576546568060e-10
+_S1 = -2.50507477628578072866e-8
+_S2 = 2.75573136213857245213e-6
+_S3 = -1.98412698295895385996e-4
+_S4 = 8.33333333332211858878e-3
+_S5 = -1.66666666666666307295e-1
+_C0 = -1.13585365213876817300e-11
+_C1 = 2.08757008419747316778e-9
+_C2 = -2.75573141792967388112e-7
+_C3 = 2.48015872888517045348e-5
+_C4 = -1.38888888888730564116e-3
+_C5 = 4.16666666666665929218e-2
+
+
+@njit(cache=True, inline="always")
+def sincos(x: float) -> tuple[float, float]:
+    """Return ``(sin x, cos x)`` for ``x`` in rad, branch-free and vectorisable."""
+    n = math.floor(x * _TWO_OVER_PI + 0.5)
+    z = ((x - n * _PIO2_1) - n * _PIO2_2) - n * _PIO2_3
+    zz = z * z
+    sp = z + z * zz * (((((_S0 * zz + _S1) * zz + _S2) * zz + _S3) * zz + _S4) * zz + _S5)
+    cp = 1.0 - 0.5 * zz + zz * zz * (((((_C0 * zz + _C1) * zz + _C2) * zz + _C3) * zz + _C4) * zz + _C5)
+    k = int(n) & 3
+    odd = (k & 1) == 1
+    s = cp if odd else sp
+    c = -sp if odd else cp
+    neg = (k & 2) == 2
+    s = -s if neg else s
+    c = -c if neg else c
+    return s, c

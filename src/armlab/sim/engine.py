@@ -1,0 +1,457 @@
+"""Preparing runs for the compiled loop, running it, and reading its output.
+
+A single run (:func:`simulate`) is a batch of one (:func:`simulate_batch`): both fill the
+same structure-of-arrays and call the same compiled loop, so a member of a batch equals
+the single run bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from armlab.control.base import Controller, stack_params
+from armlab.disturbance import NONE, Disturbance, compile_disturbances
+from armlab.errors import ParameterError, SamplingWarning, SimulationError
+from armlab.model import TwoLinkArm
+from armlab.sim import loop as L
+from armlab.model.dynamics import plant_row
+from armlab.sim.kernels import loop_module
+from armlab.sim.result import SimulationResult
+from armlab.trajectory.reference import Reference
+
+#: Metric names produced by the loop, each a (2,) array per run (joint 1, joint 2).
+METRICS = (
+    "rms_error", "max_error", "rms_error_after", "max_error_after", "iae", "itae",
+    "control_energy", "peak_torque", "torque_variation", "hf_share", "reaching_time",
+)  # fmt: skip
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimConfig:
+    """Time settings shared by all runs of a batch.
+
+    Parameters
+    ----------
+    t_final : float
+        Duration (s).
+    dt : float
+        Plant RK4 step (s).
+    control_rate : float
+        Controller sampling rate (Hz); ``1 / control_rate`` must be a multiple of ``dt``.
+    transient : float
+        Start (s) of the window of the ``*_after`` metrics.
+    hf_cutoff : float
+        Cut-off (Hz) of the high-pass filter of the ``hf_share`` chattering metric.
+    q_limit, qd_limit : float
+        A state beyond these (rad, rad/s) counts as diverged.
+    """
+
+    t_final: float = 20.0
+    dt: float = 1e-4
+    control_rate: float = 1e4
+    transient: float = 5.0
+    hf_cutoff: float = 10.0
+    q_limit: float = 1e3
+    qd_limit: float = 1e4
+
+    def __post_init__(self) -> None:
+        for name in ("t_final", "dt", "control_rate", "hf_cutoff", "q_limit", "qd_limit"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ParameterError(f"`{name}` must be a finite number > 0, got {v!r}")
+        if not (math.isfinite(self.transient) and 0 <= self.transient <= self.t_final):
+            raise ParameterError(
+                f"`transient` must be in [0, t_final = {self.t_final}], got {self.transient!r}"
+            )
+        ratio = 1.0 / (self.control_rate * self.dt)
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+            raise ParameterError(
+                f"`control_rate` {self.control_rate:g} Hz: the control period must be a whole "
+                f"multiple of `dt` = {self.dt:g} s (e.g. control_rate = {1 / self.dt:g} Hz "
+                f"or {1 / (10 * self.dt):g} Hz)"
+            )
+        n = self.t_final * self.control_rate
+        if abs(n - round(n)) > 1e-6 * max(1.0, n):
+            raise ParameterError(
+                f"`t_final` {self.t_final:g} s must be a whole number of control periods "
+                f"({1 / self.control_rate:g} s)"
+            )
+        if self.hf_cutoff >= 0.5 * self.control_rate:
+            raise ParameterError(
+                f"`hf_cutoff` {self.hf_cutoff:g} Hz must be below the Nyquist rate "
+                f"{0.5 * self.control_rate:g} Hz"
+            )
+
+    @property
+    def period(self) -> float:
+        """Control period (s)."""
+        return 1.0 / self.control_rate
+
+    @property
+    def n_sub(self) -> int:
+        """RK4 steps per control period."""
+        return int(round(1.0 / (self.control_rate * self.dt)))
+
+    @property
+    def n_ctrl(self) -> int:
+        """Control periods in the run (samples are ``n_ctrl + 1``, both ends included)."""
+        return int(round(self.t_final * self.control_rate))
+
+    @property
+    def h(self) -> float:
+        """The RK4 step actually used: ``period / n_sub`` (s)."""
+        return self.period / self.n_sub
+
+    def sample_times(self) -> np.ndarray:
+        """Control instants (s), ``n_ctrl + 1`` of them."""
+        return np.arange(self.n_ctrl + 1) * self.period
+
+
+@dataclass(frozen=True, kw_only=True)
+class Run:
+    """Everything that may differ between the runs of a batch.
+
+    Parameters
+    ----------
+    plant : TwoLinkArm
+        The simulated arm.
+    controller : Controller
+        The controller (with its own nominal arm).
+    reference : Reference
+        Joint reference.
+    disturbance : Disturbance
+        External torques.
+    q0, qd0 : (float, float)
+        Initial angles (rad) and rates (rad/s).
+    seed : int
+        Seed of the random disturbance terms (0 <= seed < 2**64).
+    torque_limit : (float, float)
+        Actuator limit per joint (N m); ``inf`` for none.
+    """
+
+    plant: TwoLinkArm = field(default_factory=TwoLinkArm)
+    controller: Controller
+    reference: Reference
+    disturbance: Disturbance = NONE
+    q0: tuple[float, float] = (0.0, 0.0)
+    qd0: tuple[float, float] = (0.0, 0.0)
+    seed: int = 0
+    torque_limit: tuple[float, float] = (math.inf, math.inf)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Output of :func:`simulate_batch`.
+
+    Attributes
+    ----------
+    metrics : dict of (N, 2) arrays -- per run and joint, NaN for diverged runs.
+    status : (N,) int -- 0 success, 1 non-finite state, 2 state beyond the limits.
+    fail_time : (N,) s -- time of divergence (NaN if none).
+    fail_state : (N, 4) -- q1, q2, qd1, qd2 when it diverged (NaN if none).
+    final_state : (N, 4) -- q1, q2, qd1, qd2 at t_final.
+    t : (n_rec,) s and trajectories : (16, n_rec, N) with rows ``loop.REC_FIELDS``, when
+        recorded (``record_stride > 0``), else empty.
+    """
+
+    metrics: dict[str, np.ndarray]
+    status: np.ndarray
+    fail_time: np.ndarray
+    fail_state: np.ndarray
+    final_state: np.ndarray
+    t: np.ndarray
+    trajectories: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return int(self.status.size)
+
+    def message(self, i: int) -> str:
+        """Human-readable status of run ``i``."""
+        st = int(self.status[i])
+        if st == L.OK:
+            return "success"
+        cause = "state became non-finite" if st == L.NONFINITE else "state beyond the limits"
+        q = self.fail_state[i]
+        return (
+            f"diverged at t = {self.fail_time[i]:.6g} s ({cause}): q = [{q[0]:.6g}, "
+            f"{q[1]:.6g}] rad, qd = [{q[2]:.6g}, {q[3]:.6g}] rad/s"
+        )
+
+
+def _pair(name: str, v: Any) -> np.ndarray:
+    a = np.asarray(v, dtype=float).reshape(-1)
+    if a.size == 1:
+        a = np.repeat(a, 2)
+    if a.size != 2:
+        raise ParameterError(f"`{name}` must have 2 entries (joint 1, joint 2), got {v!r}")
+    return a
+
+
+def _ref_key(ref: Reference) -> str:
+    return repr(ref.to_dict())
+
+
+def simulate_batch(
+    runs: Sequence[Run],
+    config: SimConfig | None = None,
+    *,
+    record_stride: int = 0,
+    threads: int | None = None,
+    warn: bool = True,
+) -> BatchResult:
+    """Simulate many arms at once on the compiled loop.
+
+    Parameters
+    ----------
+    runs : sequence of Run
+        One entry per arm; all controllers must be of the same class (one compiled law).
+    config : SimConfig
+        Time settings shared by all runs.
+    record_stride : int
+        Keep trajectories every ``record_stride`` control samples (0: keep none; memory
+        ``16 * 8 * N * n_samples / stride`` bytes).
+    threads : int, optional
+        numba threads for the blocks of arms (default: all cores).
+    warn : bool
+        Emit :class:`~armlab.errors.SamplingWarning` when the rate is too slow.
+
+    Returns
+    -------
+    BatchResult
+        Metrics accumulated in the loop, status and failure details per run.
+    """
+    config = config or SimConfig()
+    if len(runs) == 0:
+        raise ParameterError("`runs` is empty: give at least one run")
+    ctrl_cls = type(runs[0].controller)
+    for k, r in enumerate(runs):
+        if type(r.controller) is not ctrl_cls:
+            raise ParameterError(
+                f"`runs[{k}].controller` is {type(r.controller).__name__}; one batch takes "
+                f"one controller class ({ctrl_cls.__name__})"
+            )
+    if record_stride < 0:
+        raise ParameterError(f"`record_stride` must be >= 0, got {record_stride}")
+    n = len(runs)
+    h, n_sub, n_ctrl, period = config.h, config.n_sub, config.n_ctrl, config.period
+    t_samples = config.sample_times()
+
+    if warn:
+        seen: set[str] = set()
+        for r in runs:
+            msg = r.controller.sampling_warning(period)
+            if msg and msg not in seen:
+                seen.add(msg)
+                warnings.warn(msg, SamplingWarning, stacklevel=2)
+
+    # references: one table per distinct reference, shared by the arms that use it
+    ref_keys: dict[str, int] = {}
+    ref_list: list[Reference] = []
+    ref_idx = np.empty(n, dtype=np.int64)
+    for k, r in enumerate(runs):
+        key = _ref_key(r.reference)
+        if key not in ref_keys:
+            ref_keys[key] = len(ref_list)
+            ref_list.append(r.reference)
+        ref_idx[k] = ref_keys[key]
+    ref = np.empty((len(ref_list), n_ctrl + 1, 6))
+    for k, rf in enumerate(ref_list):
+        qr, qdr, qddr = rf.evaluate(t_samples)
+        ref[k, :, 0:2] = qr
+        ref[k, :, 2:4] = qdr
+        ref[k, :, 4:6] = qddr
+
+    plant = np.ascontiguousarray(np.stack([plant_row(r.plant) for r in runs], axis=1))
+    cpar = stack_params([r.controller for r in runs])
+    n_state = max(1, len(ctrl_cls.state_names))
+    cstate = np.zeros((n_state, n))
+    x0 = np.empty((4, n))
+    tau_max = np.empty((2, n))
+    phi = np.empty((2, n))
+    seeds = np.empty(n, dtype=np.uint64)
+    for k, r in enumerate(runs):
+        q0 = _pair("q0", r.q0)
+        qd0 = _pair("qd0", r.qd0)
+        x0[:2, k] = q0
+        x0[2:, k] = qd0
+        if ctrl_cls.state_names:
+            cstate[:, k] = r.controller.initial_state(q0, qd0, ref[ref_idx[k], 0])
+        lim = _pair("torque_limit", r.torque_limit)
+        if np.any(lim <= 0):
+            raise ParameterError(f"`torque_limit` must be > 0, got {r.torque_limit!r}")
+        tau_max[:, k] = lim
+        b = np.asarray(r.controller.boundary(), dtype=float)
+        phi[:, k] = np.where(np.isnan(b), np.inf, b)
+        if not (isinstance(r.seed, int | np.integer) and 0 <= int(r.seed) < 2**64):
+            raise ParameterError(f"`seed` must be an integer in [0, 2**64), got {r.seed!r}")
+        seeds[k] = np.uint64(int(r.seed))
+    if not np.all(np.isfinite(x0)):
+        raise ParameterError("`q0` / `qd0` must be finite")
+    cd = compile_disturbances([r.disturbance for r in runs], h=h, n_steps=n_ctrl * n_sub)
+
+    from scipy.signal import butter
+
+    sos = np.ascontiguousarray(
+        butter(4, config.hf_cutoff, btype="highpass", fs=config.control_rate, output="sos")
+    )
+    k_after = int(math.ceil(config.transient / period - 1e-9))
+    n_rec = (n_ctrl // record_stride + 1) if record_stride else 0
+    rec = np.zeros((len(L.REC_FIELDS), n_rec, n if n_rec else 0))
+    stride = max(record_stride, 1)
+    acc = np.zeros((len(L.ACC_FIELDS), 2, n))
+    status = np.zeros(n, dtype=np.int64)
+    fail = np.full((5, n), np.nan)
+    limits = np.array([config.q_limit, config.qd_limit])
+
+    kernel = loop_module(ctrl_cls.law).run_batch
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    kernel(
+        plant, cpar, cstate, x0, ref, ref_idx, cd.dtab, cd.dtab_idx, cd.dpar, seeds, cd.dflags,
+        tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, stride, rec, acc, status, fail,
+    )  # fmt: skip
+
+    metrics = _finish_metrics(acc, config, n_ctrl, k_after, status, runs)
+    return BatchResult(
+        metrics=metrics,
+        status=status,
+        fail_time=fail[0],
+        fail_state=fail[1:].T.copy(),
+        final_state=x0.T.copy(),
+        t=t_samples[::stride][:n_rec] if n_rec else np.empty(0),
+        trajectories=rec,
+    )
+
+
+def _finish_metrics(acc, config, n_ctrl, k_after, status, runs) -> dict[str, np.ndarray]:
+    """Turn the loop's accumulators (11, 2, N) into metrics (N, 2), as :mod:`armlab.metrics`."""
+    a = {name: acc[k].T for k, name in enumerate(L.ACC_FIELDS)}
+    n_samples = n_ctrl + 1
+    n_after = max(n_samples - k_after, 1)
+    period = config.period
+    with np.errstate(invalid="ignore", divide="ignore"):
+        hf = np.where(a["sum_tau2"] > 0, a["sum_hp2"] / a["sum_tau2"], 0.0)
+    last = a["last_outside"]
+    t_end = n_ctrl * period
+    reach = np.where(last < 0, 0.0, last + period)
+    reach = np.where(last >= t_end - 0.5 * period, np.nan, reach)
+    no_layer = np.array([np.isnan(np.asarray(r.controller.boundary(), float)) for r in runs])
+    reach = np.where(no_layer, np.nan, reach)
+    out = {
+        "rms_error": np.sqrt(a["sum_e2"] / n_samples),
+        "max_error": a["max_e"],
+        "rms_error_after": np.sqrt(a["sum_e2_after"] / n_after),
+        "max_error_after": a["max_e_after"],
+        "iae": a["sum_abs_e"] * period,
+        "itae": a["sum_t_abs_e"] * period,
+        "control_energy": a["sum_tau2"] * period,
+        "peak_torque": a["peak_tau"],
+        "torque_variation": a["sum_dtau"] / t_end,
+        "hf_share": hf,
+        "reaching_time": reach,
+    }
+    bad = status != 0
+    for v in out.values():
+        v[bad] = np.nan
+    return out
+
+
+def simulate(
+    plant: TwoLinkArm,
+    controller: Controller,
+    reference: Reference,
+    disturbance: Disturbance = NONE,
+    *,
+    q0: Sequence[float] = (0.0, 0.0),
+    qd0: Sequence[float] = (0.0, 0.0),
+    seed: int = 0,
+    torque_limit: Sequence[float] | float = math.inf,
+    config: SimConfig | None = None,
+    warn: bool = True,
+    info: dict[str, Any] | None = None,
+) -> SimulationResult:
+    """Simulate one arm under ``controller`` and return its trajectories and metrics.
+
+    Parameters
+    ----------
+    plant : TwoLinkArm
+        The simulated arm.
+    controller : Controller
+        The controller, with its own nominal arm.
+    reference : Reference
+        Joint reference (rad).
+    disturbance : Disturbance
+        External torques (N m).
+    q0, qd0 : (float, float)
+        Initial angles (rad) and rates (rad/s).
+    seed : int
+        Seed of random disturbance terms.
+    torque_limit : float or (float, float)
+        Actuator limit (N m), ``inf`` for none.
+    config : SimConfig
+        Duration, plant step and control rate (defaults: 20 s, 1e-4 s, 10 kHz).
+    warn : bool
+        Warn when the control period is too long for the gains.
+    info : dict, optional
+        Extra entries for ``result.info`` (e.g. the scenario name).
+
+    Raises
+    ------
+    SimulationError
+        If the state becomes non-finite or leaves the limits; the message names the time
+        (s) and the state.
+    """
+    config = config or SimConfig()
+    tl = tuple(_pair("torque_limit", torque_limit))
+    run = Run(plant=plant, controller=controller, reference=reference, disturbance=disturbance,
+              q0=tuple(q0), qd0=tuple(qd0), seed=seed, torque_limit=tl)  # fmt: skip
+    out = simulate_batch([run], config, record_stride=1, warn=warn)
+    if out.status[0] != L.OK:
+        raise SimulationError(f"simulation {out.message(0)}")
+    rec = out.trajectories[:, :, 0]
+    t = out.t
+    qr, qdr, qddr = reference.evaluate(t)
+
+    def two(a: int) -> np.ndarray:
+        return np.ascontiguousarray(rec[a : a + 2].T)
+
+    tau, tau_sw = two(6), two(8)
+    meta = {
+        "controller": controller.to_dict(),
+        "plant": _arm_dict(plant),
+        "nominal": _arm_dict(controller.nominal),
+        "reference": reference.to_dict(),
+        "disturbance": disturbance.to_dict(),
+        "q0": list(map(float, q0)),
+        "qd0": list(map(float, qd0)),
+        "seed": int(seed),
+        "torque_limit": [float(x) for x in tl],
+        "t_final": config.t_final,
+        "dt": config.h,
+        "control_rate": config.control_rate,
+        "transient": config.transient,
+        "boundary": [float(x) for x in controller.boundary()],
+    }
+    meta.update(info or {})
+    return SimulationResult(
+        t=t, q=two(0), qd=two(2), qdd=two(4), q_ref=qr, qd_ref=qdr, qdd_ref=qddr,
+        tau=tau, tau_nominal=tau - tau_sw, tau_switching=tau_sw, s=two(10),
+        disturbance=two(12), estimate=two(14),
+        metrics={k: v[0].copy() for k, v in out.metrics.items()},
+        status=0, message="success", info=meta,
+    )  # fmt: skip
+
+
+def _arm_dict(arm: TwoLinkArm) -> dict[str, float]:
+    import dataclasses
+
+    return {f.name: float(getattr(arm, f.name)) for f in dataclasses.fields(arm)}

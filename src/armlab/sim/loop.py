@@ -1,0 +1,353 @@
+"""The one stepping loop of armlab: N arms, fixed-step RK4, sampled controller.
+
+This file is the single source of the loop.  It is compiled once per controller law:
+:mod:`armlab.sim.kernels` writes a copy of this source whose only difference is the
+import line marked ``CONTROL_LAW`` below, so that numba can inline the law into the loop
+and cache the machine code on disk.  Imported as it is, the loop runs the open-loop law.
+
+Layout: every per-arm quantity is stored structure-of-arrays, one row per field and one
+column per arm (``plant`` is (9, N), ``x0`` is (4, N), ...), so that the innermost loop runs
+over arms and vectorises.  Arms are processed in blocks of ``BLOCK``; each block runs its
+whole time loop (keeping its state in cache), blocks run in parallel threads.
+
+Per control period ``Tc = n_sub h`` the loop: takes the sines and cosines of the measured
+angles (shared with RK4's first stage), calls the law, clips the torque to ``tau_max``,
+accumulates the metrics, records on request, and then integrates the plant ``n_sub`` RK4
+steps of ``h`` seconds with the torque held (zero-order hold).  Disturbances are evaluated
+at the RK4 stage times ``t``, ``t + h/2`` and ``t + h``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from armlab.control._law import zero_law as control_law  # CONTROL_LAW
+from armlab.model.dynamics import accel
+from armlab.numerics.fastmath import sincos
+from armlab.numerics.rng import hash_normal, hash_uniform
+
+BLOCK = 512
+
+# Rows of the recorded trajectory, ``rec[field, sample, arm]``.
+REC_FIELDS = (
+    "q1", "q2", "qd1", "qd2", "qdd1", "qdd2", "tau1", "tau2", "tau_sw1", "tau_sw2",
+    "s1", "s2", "d1", "d2", "est1", "est2",
+)  # fmt: skip
+
+# Rows of the per-joint metric accumulators, ``acc[row, joint, arm]``.
+ACC_FIELDS = (
+    "sum_e2", "max_e", "sum_e2_after", "max_e_after", "sum_abs_e", "sum_t_abs_e",
+    "sum_tau2", "peak_tau", "sum_dtau", "sum_hp2", "last_outside",
+)  # fmt: skip
+A_SUM_E2, A_MAX_E, A_SUM_E2_AFTER, A_MAX_E_AFTER, A_SUM_ABS_E, A_SUM_T_ABS_E = range(6)
+A_SUM_TAU2, A_PEAK_TAU, A_SUM_DTAU, A_SUM_HP2, A_LAST_OUTSIDE = range(6, 11)
+
+# Rows of the per-joint disturbance parameters, ``dpar[row, joint, arm]``.
+DIST_FIELDS = (
+    "table_scale", "const", "step_time", "step_value", "sin_amp", "sin_omega", "sin_phase",
+    "uniform_low", "uniform_high", "uniform_hold", "normal_mean", "normal_std", "normal_hold",
+)  # fmt: skip
+(
+    D_TAB, D_CONST, D_STEP_T, D_STEP_V, D_SIN_A, D_SIN_W, D_SIN_P,
+    D_UNI_LO, D_UNI_HI, D_UNI_HOLD, D_GAU_MU, D_GAU_SD, D_GAU_HOLD,
+) = range(13)  # fmt: skip
+# Which kinds a batch uses, ``dflags[kind]``.
+F_TAB, F_STEP, F_SIN, F_UNI, F_GAU = range(5)
+
+# Status codes of ``status[arm]``.
+OK, NONFINITE, LIMIT = 0, 1, 2
+
+
+@njit(cache=True)
+def _disturbance(m, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, out1, out2):
+    """Disturbance torques (N m) of arms ``i0 .. i0+nb`` at ``t = m h / 2`` into ``out``."""
+    t = 0.5 * m * h
+    for j in range(nb):
+        i = i0 + j
+        out1[j] = dpar[D_CONST, 0, i]
+        out2[j] = dpar[D_CONST, 1, i]
+    if dflags[F_TAB]:
+        for j in range(nb):
+            i = i0 + j
+            tb = dtab_idx[i]
+            out1[j] += dpar[D_TAB, 0, i] * dtab[tb, m, 0]
+            out2[j] += dpar[D_TAB, 1, i] * dtab[tb, m, 1]
+    if dflags[F_STEP]:
+        for j in range(nb):
+            i = i0 + j
+            out1[j] += dpar[D_STEP_V, 0, i] * (1.0 if t >= dpar[D_STEP_T, 0, i] else 0.0)
+            out2[j] += dpar[D_STEP_V, 1, i] * (1.0 if t >= dpar[D_STEP_T, 1, i] else 0.0)
+    if dflags[F_SIN]:
+        for j in range(nb):
+            i = i0 + j
+            out1[j] += dpar[D_SIN_A, 0, i] * math.sin(dpar[D_SIN_W, 0, i] * t + dpar[D_SIN_P, 0, i])
+            out2[j] += dpar[D_SIN_A, 1, i] * math.sin(dpar[D_SIN_W, 1, i] * t + dpar[D_SIN_P, 1, i])
+    if dflags[F_UNI] or dflags[F_GAU]:
+        for j in range(nb):
+            i = i0 + j
+            for jt in range(2):
+                acc = 0.0
+                if dflags[F_UNI]:
+                    n = int(math.floor(t / dpar[D_UNI_HOLD, jt, i]))
+                    if n != rnd_n[0, jt, j]:
+                        u = hash_uniform(seeds[i], jt, n)
+                        lo = dpar[D_UNI_LO, jt, i]
+                        rnd_v[0, jt, j] = lo + (dpar[D_UNI_HI, jt, i] - lo) * u
+                        rnd_n[0, jt, j] = n
+                    acc += rnd_v[0, jt, j]
+                if dflags[F_GAU]:
+                    n = int(math.floor(t / dpar[D_GAU_HOLD, jt, i]))
+                    if n != rnd_n[1, jt, j]:
+                        z = hash_normal(seeds[i], 2 + jt, n)
+                        rnd_v[1, jt, j] = dpar[D_GAU_MU, jt, i] + dpar[D_GAU_SD, jt, i] * z
+                        rnd_n[1, jt, j] = n
+                    acc += rnd_v[1, jt, j]
+                if jt == 0:
+                    out1[j] += acc
+                else:
+                    out2[j] += acc
+
+
+@njit(cache=True)
+def _run_block(
+    i0, i1, plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
+    tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status, fail,
+):  # fmt: skip
+    nb = i1 - i0
+    Tc = h * n_sub
+    q1 = x0[0, i0:i1].copy()
+    q2 = x0[1, i0:i1].copy()
+    w1 = x0[2, i0:i1].copy()
+    w2 = x0[3, i0:i1].copy()
+    tau1 = np.zeros(nb)
+    tau2 = np.zeros(nb)
+    # trig of the measured state, shared by the law and RK4's first stage
+    ts1 = np.empty(nb)
+    tc1 = np.empty(nb)
+    ts2 = np.empty(nb)
+    tc2 = np.empty(nb)
+    out = np.empty((6, nb))  # tau_sw1, tau_sw2, s1, s2, est1, est2
+    da1 = np.empty(nb)  # disturbance at t
+    da2 = np.empty(nb)
+    dh1 = np.empty(nb)  # at t + h/2
+    dh2 = np.empty(nb)
+    dn1 = np.empty(nb)  # at t + h
+    dn2 = np.empty(nb)
+    rnd_n = np.full((2, 2, nb), -1, dtype=np.int64)
+    rnd_v = np.zeros((2, 2, nb))
+    zhp = np.zeros((4, 2, nb))  # high-pass filter state, 2 biquads x 2 delays
+    ac = np.zeros((11, 2, nb))
+    ac[A_LAST_OUTSIDE] = -1.0
+    alive = np.ones(nb, dtype=np.bool_)
+    n_rec = rec.shape[1]
+    b00, b01, b02, a01, a02 = sos[0, 0], sos[0, 1], sos[0, 2], sos[0, 4], sos[0, 5]
+    b10, b11, b12, a11, a12 = sos[1, 0], sos[1, 1], sos[1, 2], sos[1, 4], sos[1, 5]
+    _disturbance(0, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, da1, da2)
+
+    for k in range(n_ctrl + 1):
+        t = k * Tc
+        after = 1.0 if k >= k_after else 0.0
+        first = 1.0 if k > 0 else 0.0
+        # ---- controller, torque limits, metrics (vectorised over arms) ----
+        for j in range(nb):
+            i = i0 + j
+            s1, c1 = sincos(q1[j])
+            s2, c2 = sincos(q2[j])
+            s12 = s1 * c2 + c1 * s2
+            c12 = c1 * c2 - s1 * s2
+            ts1[j] = s1
+            tc1[j] = c1
+            ts2[j] = s2
+            tc2[j] = c2
+            ri = ref_idx[i]
+            r1 = ref[ri, k, 0]
+            r2 = ref[ri, k, 1]
+            u1, u2, sw1, sw2, sv1, sv2, e1, e2 = control_law(
+                cpar, cstate, i, t, Tc, q1[j], q2[j], w1[j], w2[j], s1, c1, s2, c2, s12, c12,
+                r1, r2, ref[ri, k, 2], ref[ri, k, 3], ref[ri, k, 4], ref[ri, k, 5],
+            )  # fmt: skip
+            u1 = min(max(u1, -tau_max[0, i]), tau_max[0, i])
+            u2 = min(max(u2, -tau_max[1, i]), tau_max[1, i])
+            out[0, j] = sw1
+            out[1, j] = sw2
+            out[2, j] = sv1
+            out[3, j] = sv2
+            out[4, j] = e1
+            out[5, j] = e2
+            # metrics, joint by joint
+            for jt in range(2):
+                e = (r1 - q1[j]) if jt == 0 else (r2 - q2[j])
+                u = u1 if jt == 0 else u2
+                up = tau1[j] if jt == 0 else tau2[j]
+                sv = sv1 if jt == 0 else sv2
+                ae = abs(e)
+                ac[A_SUM_E2, jt, j] += e * e
+                ac[A_MAX_E, jt, j] = max(ac[A_MAX_E, jt, j], ae)
+                ac[A_SUM_E2_AFTER, jt, j] += after * e * e
+                ac[A_MAX_E_AFTER, jt, j] = max(ac[A_MAX_E_AFTER, jt, j], after * ae)
+                ac[A_SUM_ABS_E, jt, j] += ae
+                ac[A_SUM_T_ABS_E, jt, j] += t * ae
+                ac[A_SUM_TAU2, jt, j] += u * u
+                ac[A_PEAK_TAU, jt, j] = max(ac[A_PEAK_TAU, jt, j], abs(u))
+                ac[A_SUM_DTAU, jt, j] += first * abs(u - up)
+                lo = ac[A_LAST_OUTSIDE, jt, j]
+                ac[A_LAST_OUTSIDE, jt, j] = t if abs(sv) > phi[jt, i] else lo
+                # 4th-order Butterworth high-pass, two biquads in transposed direct form II
+                y = b00 * u + zhp[0, jt, j]
+                zhp[0, jt, j] = b01 * u - a01 * y + zhp[1, jt, j]
+                zhp[1, jt, j] = b02 * u - a02 * y
+                y2 = b10 * y + zhp[2, jt, j]
+                zhp[2, jt, j] = b11 * y - a11 * y2 + zhp[3, jt, j]
+                zhp[3, jt, j] = b12 * y - a12 * y2
+                ac[A_SUM_HP2, jt, j] += y2 * y2
+            tau1[j] = u1
+            tau2[j] = u2
+        # ---- recording (decimated, on request) ----
+        if n_rec > 0 and k % rec_stride == 0 and k // rec_stride < n_rec:
+            kr = k // rec_stride
+            for j in range(nb):
+                i = i0 + j
+                a1, a2 = accel(
+                    plant[0, i], plant[1, i], plant[2, i], plant[3, i], plant[4, i],
+                    plant[5, i], plant[6, i], plant[7, i], plant[8, i],
+                    tc1[j], ts2[j], tc2[j], tc1[j] * tc2[j] - ts1[j] * ts2[j],
+                    w1[j], w2[j], tau1[j] + da1[j], tau2[j] + da2[j],
+                )  # fmt: skip
+                rec[0, kr, i] = q1[j]
+                rec[1, kr, i] = q2[j]
+                rec[2, kr, i] = w1[j]
+                rec[3, kr, i] = w2[j]
+                rec[4, kr, i] = a1
+                rec[5, kr, i] = a2
+                rec[6, kr, i] = tau1[j]
+                rec[7, kr, i] = tau2[j]
+                for f in range(4):
+                    rec[8 + f, kr, i] = out[f, j]
+                rec[12, kr, i] = da1[j]
+                rec[13, kr, i] = da2[j]
+                rec[14, kr, i] = out[4, j]
+                rec[15, kr, i] = out[5, j]
+        if k == n_ctrl:
+            break
+        # ---- plant: n_sub RK4 steps with the torque held ----
+        for sub in range(n_sub):
+            m = 2 * (k * n_sub + sub)
+            _disturbance(m + 1, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, dh1, dh2)
+            _disturbance(m + 2, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, dn1, dn2)
+            hh = 0.5 * h
+            for j in range(nb):
+                i = i0 + j
+                pa1 = plant[0, i]
+                pa2 = plant[1, i]
+                pa3 = plant[2, i]
+                pg1 = plant[3, i]
+                pg2 = plant[4, i]
+                pb1 = plant[5, i]
+                pb2 = plant[6, i]
+                pf1 = plant[7, i]
+                pf2 = plant[8, i]
+                x1 = q1[j]
+                x2 = q2[j]
+                v1 = w1[j]
+                v2 = w2[j]
+                if sub == 0:
+                    s1 = ts1[j]
+                    c1 = tc1[j]
+                    s2 = ts2[j]
+                    c2 = tc2[j]
+                else:
+                    s1, c1 = sincos(x1)
+                    s2, c2 = sincos(x2)
+                # stage 1
+                k1a, k1b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                                 c1, s2, c2, c1 * c2 - s1 * s2, v1, v2,
+                                 tau1[j] + da1[j], tau2[j] + da2[j])  # fmt: skip
+                # stage 2
+                y1 = x1 + hh * v1
+                y2 = x2 + hh * v2
+                u1 = v1 + hh * k1a
+                u2 = v2 + hh * k1b
+                s1, c1 = sincos(y1)
+                s2, c2 = sincos(y2)
+                k2a, k2b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                                 c1, s2, c2, c1 * c2 - s1 * s2, u1, u2,
+                                 tau1[j] + dh1[j], tau2[j] + dh2[j])  # fmt: skip
+                # stage 3
+                y1 = x1 + hh * u1
+                y2 = x2 + hh * u2
+                z1 = v1 + hh * k2a
+                z2 = v2 + hh * k2b
+                s1, c1 = sincos(y1)
+                s2, c2 = sincos(y2)
+                k3a, k3b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                                 c1, s2, c2, c1 * c2 - s1 * s2, z1, z2,
+                                 tau1[j] + dh1[j], tau2[j] + dh2[j])  # fmt: skip
+                # stage 4
+                y1 = x1 + h * z1
+                y2 = x2 + h * z2
+                p1 = v1 + h * k3a
+                p2 = v2 + h * k3b
+                s1, c1 = sincos(y1)
+                s2, c2 = sincos(y2)
+                k4a, k4b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                                 c1, s2, c2, c1 * c2 - s1 * s2, p1, p2,
+                                 tau1[j] + dn1[j], tau2[j] + dn2[j])  # fmt: skip
+                h6 = h / 6.0
+                q1[j] = x1 + h6 * (v1 + 2.0 * (u1 + z1) + p1)
+                q2[j] = x2 + h6 * (v2 + 2.0 * (u2 + z2) + p2)
+                w1[j] = v1 + h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
+                w2[j] = v2 + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
+            for j in range(nb):
+                da1[j] = dn1[j]
+                da2[j] = dn2[j]
+        # ---- divergence: mark, keep the failing state, restart the arm at rest ----
+        t_next = (k + 1) * Tc
+        for j in range(nb):
+            bad_f = not (np.isfinite(q1[j]) and np.isfinite(q2[j])
+                         and np.isfinite(w1[j]) and np.isfinite(w2[j]))  # fmt: skip
+            bad_l = (abs(q1[j]) > limits[0] or abs(q2[j]) > limits[0]
+                     or abs(w1[j]) > limits[1] or abs(w2[j]) > limits[1])  # fmt: skip
+            if bad_f or bad_l:
+                i = i0 + j
+                if alive[j]:
+                    alive[j] = False
+                    status[i] = NONFINITE if bad_f else LIMIT
+                    fail[0, i] = t_next
+                    fail[1, i] = q1[j]
+                    fail[2, i] = q2[j]
+                    fail[3, i] = w1[j]
+                    fail[4, i] = w2[j]
+                q1[j] = 0.0
+                q2[j] = 0.0
+                w1[j] = 0.0
+                w2[j] = 0.0
+    for j in range(nb):
+        i = i0 + j
+        for r in range(11):
+            acc[r, 0, i] = ac[r, 0, j]
+            acc[r, 1, i] = ac[r, 1, j]
+        x0[0, i] = q1[j]
+        x0[1, i] = q2[j]
+        x0[2, i] = w1[j]
+        x0[3, i] = w2[j]
+
+
+@njit(cache=True, parallel=True)
+def run_batch(
+    plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
+    tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status, fail,
+):  # fmt: skip
+    """Run N arms; see the module docstring.  ``x0`` is overwritten with the final state."""
+    n = plant.shape[1]
+    n_blocks = (n + BLOCK - 1) // BLOCK
+    for b in prange(n_blocks):
+        i0 = b * BLOCK
+        i1 = min(n, i0 + BLOCK)
+        _run_block(
+            i0, i1, plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
+            tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status,
+            fail,
+        )  # fmt: skip

@@ -1,0 +1,137 @@
+"""The result of one simulation: a frozen set of named arrays."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Column names of :meth:`SimulationResult.to_pandas`, with their units.
+COLUMNS: dict[str, str] = {
+    "t": "s",
+    "q1": "rad", "q2": "rad", "qd1": "rad/s", "qd2": "rad/s",
+    "qdd1": "rad/s^2", "qdd2": "rad/s^2",
+    "q1_ref": "rad", "q2_ref": "rad", "qd1_ref": "rad/s", "qd2_ref": "rad/s",
+    "qdd1_ref": "rad/s^2", "qdd2_ref": "rad/s^2",
+    "e1": "rad", "e2": "rad",
+    "tau1": "N m", "tau2": "N m", "tau_nom1": "N m", "tau_nom2": "N m",
+    "tau_sw1": "N m", "tau_sw2": "N m",
+    "s1": "rad/s", "s2": "rad/s", "d1": "N m", "d2": "N m",
+    "dhat1": "N m", "dhat2": "N m",
+}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Trajectories of one run, sampled at the control instants ``t``.
+
+    Attributes
+    ----------
+    t : (n,) s
+    q, qd, qdd : (n, 2) rad, rad/s, rad/s^2 -- the plant's state and acceleration.
+    q_ref, qd_ref, qdd_ref : (n, 2) -- the reference.
+    tau : (n, 2) N m -- the applied torque (after limits), held until the next sample.
+    tau_nominal, tau_switching : (n, 2) N m -- the controller's split of its command into
+        the model-based part and the switching / robust / feedback part.
+    s : (n, 2) rad/s -- the sliding variable (NaN for controllers without one).
+    disturbance : (n, 2) N m -- the applied external torque d(t).
+    estimate : (n, 2) N m -- the controller's estimate of the lumped disturbance (NaN if
+        it has none).
+    metrics : dict of (2,) arrays -- accumulated in the loop (see :mod:`armlab.metrics`).
+    status : int -- 0 success, 1 non-finite state, 2 state beyond the limits.
+    message : str
+    info : dict -- what was run (plant, controller, reference, rates, seed).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    qdd_ref: np.ndarray
+    tau: np.ndarray
+    tau_nominal: np.ndarray
+    tau_switching: np.ndarray
+    s: np.ndarray
+    disturbance: np.ndarray
+    estimate: np.ndarray
+    metrics: dict[str, np.ndarray] = field(default_factory=dict)
+    status: int = 0
+    message: str = "success"
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in self.__dataclass_fields__:
+            v = getattr(self, name)
+            if isinstance(v, np.ndarray):
+                v.setflags(write=False)
+
+    @property
+    def success(self) -> bool:
+        """True when the run finished without diverging."""
+        return self.status == 0
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking error ``e = q_ref - q`` (rad), shape (n, 2)."""
+        return self.q_ref - self.q
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """All signals as 1-D arrays keyed by the names of :data:`COLUMNS`."""
+        out: dict[str, np.ndarray] = {"t": self.t}
+        pairs = {
+            "q": self.q, "qd": self.qd, "qdd": self.qdd, "tau": self.tau,
+            "tau_nom": self.tau_nominal, "tau_sw": self.tau_switching, "s": self.s,
+            "d": self.disturbance, "dhat": self.estimate, "e": self.error,
+        }  # fmt: skip
+        refs = {"q": self.q_ref, "qd": self.qd_ref, "qdd": self.qdd_ref}
+        for name in COLUMNS:
+            if name == "t":
+                continue
+            if name.endswith("_ref"):
+                base = name[:-4]
+                out[name] = refs[base[:-1]][:, int(base[-1]) - 1]
+            else:
+                out[name] = pairs[name[:-1]][:, int(name[-1]) - 1]
+        return out
+
+    def to_pandas(self):
+        """The signals as a :class:`pandas.DataFrame` (one column per :data:`COLUMNS`)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns())
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the signals as CSV (header row of :data:`COLUMNS` names)."""
+        path = Path(path)
+        self.to_pandas().to_csv(path, index=False, float_format="%.10g")
+        return path
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Write the signals as Parquet, with ``info`` in the file metadata."""
+        import json
+
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        path = Path(path)
+        table = pa.Table.from_pydict(self.columns())
+        meta = {b"armlab.info": json.dumps(self.info, default=str).encode()}
+        pq.write_table(table.replace_schema_metadata(meta), path)
+        return path
+
+    def summary(self, transient: float = 5.0) -> dict[str, np.ndarray]:
+        """Metrics recomputed from the recorded arrays by :func:`armlab.metrics.summarize`."""
+        from armlab.metrics import summarize
+
+        phi = np.asarray(self.info.get("boundary", [np.nan, np.nan]), dtype=float)
+        return summarize(self.t, self.error, self.tau, self.s, phi, transient=transient)
+
+    def plot(self, *, degrees: bool = True):
+        """Figure of angles vs reference, errors, torques and sliding variables."""
+        from armlab.plots.result import plot_result
+
+        return plot_result(self, degrees=degrees)
