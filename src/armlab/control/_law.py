@@ -22,12 +22,12 @@ disturbance.
 
 from __future__ import annotations
 
-from numba import njit
+from armlab.numerics import inline_jit
 
 NAN = float("nan")
 
 
-@njit(cache=True, inline="always")
+@inline_jit
 def zero_law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
              r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
     """Open loop: no torque."""

@@ -6,14 +6,14 @@ A controller's own model of the arm occupies rows 0-8 of its parameter matrix ``
 
 from __future__ import annotations
 
-from numba import njit
+from armlab.numerics import inline_jit
 
 from armlab.model.dynamics import sgn
 
 N_NOMINAL = 9
 
 
-@njit(cache=True, inline="always")
+@inline_jit
 def nominal_torque(P, i, c1, s2, c2, c12, qd1, qd2, v1, v2, a1, a2):
     """``Mhat(q) a + Chat(q, qd) v + Ghat(q) + Fhat(qd)`` (N m), thesis eq. 4.37 / 5.1."""
     A1 = P[0, i]
@@ -30,14 +30,14 @@ def nominal_torque(P, i, c1, s2, c2, c12, qd1, qd2, v1, v2, a1, a2):
     return t1, t2
 
 
-@njit(cache=True, inline="always")
+@inline_jit
 def nominal_gravity(P, i, c1, c12):
     """``Ghat(q)`` (N m)."""
     gg2 = P[4, i] * c12
     return P[3, i] * c1 + gg2, gg2
 
 
-@njit(cache=True, inline="always")
+@inline_jit
 def nominal_mass(P, i, c2):
     """Entries ``(M11, M12, M22)`` of ``Mhat(q)`` (kg m^2)."""
     m12 = P[1, i] + P[2, i] * c2

@@ -14,13 +14,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from armlab.numerics import inline_jit
 
 from armlab.control._nominal import nominal_torque
 from armlab.control.base import Controller, pair, register
 
 
-@njit(cache=True, inline="always")
+@inline_jit
 def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
         r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
     """Computed-torque law; ``P`` rows: nominal (0-8), Kp (9, 10), Kd (11, 12)."""

@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from armlab.numerics import inline_jit
 
 from armlab.control._nominal import nominal_torque
 from armlab.control.base import Controller, pair, register
@@ -25,7 +25,7 @@ from armlab.model.dynamics import sgn
 SWITCHES = ("sign", "sat", "tanh")
 
 
-@njit(cache=True, inline="always")
+@inline_jit
 def switch(x: float, mode: float) -> float:
     """``sign(x)`` (mode 0), ``sat(x)`` (mode 1) or ``tanh(x)`` (mode 2)."""
     if mode == 0.0:
@@ -35,7 +35,7 @@ def switch(x: float, mode: float) -> float:
     return math.tanh(x)
 
 
-@njit(cache=True, inline="always")
+@inline_jit
 def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
         r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
     """SMC law; ``P`` rows: nominal (0-8), lambda (9, 10), K (11, 12), phi (13, 14), mode (15)."""

@@ -153,7 +153,7 @@ class TwoLinkArm:
             length = getattr(self, l_name)
             raw = getattr(self, lc_name)
             lc = length if raw is None else _number(lc_name, raw, allow_zero=True)
-            if lc > 2 * length:
+            if lc > length:
                 raise ParameterError(
                     f"`{lc_name}` must be in [0, {l_name}] = [0, {length!r}], got {raw!r}"
                 )
@@ -449,6 +449,7 @@ class TwoLinkArm:
         Returns
         -------
         ndarray, shape (..., 2, 5)
+            ``Y``; ``Y @ phi`` is a torque in N m.
         """
         q = _joint("q", q)
         qd = _joint("qd", qd)

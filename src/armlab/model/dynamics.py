@@ -15,7 +15,7 @@ with centre-of-mass offsets, inertias and a tip payload.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from armlab.numerics import inline_jit
 
 PLANT_FIELDS = ("a1", "a2", "a3", "g1", "g2", "b1", "b2", "fc1", "fc2")
 
@@ -28,13 +28,13 @@ def plant_row(arm) -> np.ndarray:
     )
 
 
-@njit(cache=True, inline="always")
+@inline_jit
 def sgn(x: float) -> float:
     """Sign of ``x`` as a float (0 at 0), branch-free."""
     return (1.0 if x > 0.0 else 0.0) - (1.0 if x < 0.0 else 0.0)
 
 
-@njit(cache=True, inline="always")
+@inline_jit
 def accel(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, c1, s2, c2, c12, qd1, qd2, u1, u2):
     """Joint accelerations (rad/s^2) of the arm under the generalised torque ``u`` (N m).
 

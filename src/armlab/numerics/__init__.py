@@ -1,1 +1,11 @@
-"""Scalar numerics for compiled loops: vectorisable sin/cos, counter-based random numbers."""
+"""Scalar numerics for compiled loops: vectorisable sin/cos, counter-based random numbers.
+
+:data:`inline_jit` is the decorator for every function the loop calls per arm (controller
+laws, dynamics, math): numba inlines it into the loop, and ``error_model="numpy"`` drops the
+Python-style zero-division checks whose branches would stop the loop from vectorising
+(a division by zero gives inf/NaN, which the loop's divergence check catches).
+"""
+
+from numba import njit
+
+inline_jit = njit(cache=True, inline="always", error_model="numpy")

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from armlab.numerics import inline_jit
 
 # pi/2 split in three parts (Cephes DP1..DP3 doubled); the first two have short mantissas
 # so that n * PIO2_1 and n * PIO2_2 are exact for the n that occur.
@@ -35,7 +35,7 @@ _C4 = -1.38888888888730564116e-3
 _C5 = 4.16666666666665929218e-2
 
 
-@njit(cache=True, inline="always")
+@inline_jit
 def sincos(x: float) -> tuple[float, float]:
     """Return ``(sin x, cos x)`` for ``x`` in rad, branch-free and vectorisable."""
     n = math.floor(x * _TWO_OVER_PI + 0.5)

@@ -23,7 +23,7 @@ _S11 = np.uint64(11)
 _INV53 = 1.0 / 9007199254740992.0  # 2**-53
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hash_uniform(seed: np.uint64, stream: int, index: int) -> float:
     """Uniform number in [0, 1) for ``(seed, stream, index)``."""
     x = seed + np.uint64(stream + 1) * _GOLDEN + np.uint64(index) * _MIX_N
@@ -33,7 +33,7 @@ def hash_uniform(seed: np.uint64, stream: int, index: int) -> float:
     return float(x >> _S11) * _INV53
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hash_normal(seed: np.uint64, stream: int, index: int) -> float:
     """Standard normal number for ``(seed, stream, index)`` (Box-Muller, first output)."""
     u1 = hash_uniform(seed, 2 * stream, index)

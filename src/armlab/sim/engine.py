@@ -245,8 +245,8 @@ def simulate_batch(
 
     if warn:
         seen: set[str] = set()
-        for r in runs:
-            msg = r.controller.sampling_warning(period)
+        for c in dict.fromkeys(r.controller for r in runs):  # distinct controllers, in order
+            msg = c.sampling_warning(period)
             if msg and msg not in seen:
                 seen.add(msg)
                 warnings.warn(msg, SamplingWarning, stacklevel=2)

@@ -61,7 +61,7 @@ F_TAB, F_STEP, F_SIN, F_UNI, F_GAU = range(5)
 OK, NONFINITE, LIMIT = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _disturbance(m, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, out1, out2):
     """Disturbance torques (N m) of arms ``i0 .. i0+nb`` at ``t = m h / 2`` into ``out``."""
     t = 0.5 * m * h
@@ -111,20 +111,28 @@ def _disturbance(m, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v
                     out2[j] += acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _run_block(
     i0, i1, plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
     tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status, fail,
 ):  # fmt: skip
     nb = i1 - i0
     Tc = h * n_sub
+    # block-local contiguous copies: the arm loops below index them by j in range(nb)
+    pl = np.ascontiguousarray(plant[:, i0:i1])
+    cp = np.ascontiguousarray(cpar[:, i0:i1])
+    cs = np.ascontiguousarray(cstate[:, i0:i1])
+    tmax = np.ascontiguousarray(tau_max[:, i0:i1])
+    ph = np.ascontiguousarray(phi[:, i0:i1])
+    ridx = np.ascontiguousarray(ref_idx[i0:i1])
+    shared_ref = ref.shape[0] == 1
     q1 = x0[0, i0:i1].copy()
     q2 = x0[1, i0:i1].copy()
     w1 = x0[2, i0:i1].copy()
     w2 = x0[3, i0:i1].copy()
     tau1 = np.zeros(nb)
     tau2 = np.zeros(nb)
-    # trig of the measured state, shared by the law and RK4's first stage
+    # sines and cosines of the measured state, shared by the law and RK4's first stage
     ts1 = np.empty(nb)
     tc1 = np.empty(nb)
     ts2 = np.empty(nb)
@@ -151,9 +159,9 @@ def _run_block(
         t = k * Tc
         after = 1.0 if k >= k_after else 0.0
         first = 1.0 if k > 0 else 0.0
+        g1, g2, gd1, gd2, gdd1, gdd2 = ref[0, k, 0], ref[0, k, 1], ref[0, k, 2], ref[0, k, 3], ref[0, k, 4], ref[0, k, 5]
         # ---- controller, torque limits, metrics (vectorised over arms) ----
         for j in range(nb):
-            i = i0 + j
             s1, c1 = sincos(q1[j])
             s2, c2 = sincos(q2[j])
             s12 = s1 * c2 + c1 * s2
@@ -162,15 +170,18 @@ def _run_block(
             tc1[j] = c1
             ts2[j] = s2
             tc2[j] = c2
-            ri = ref_idx[i]
-            r1 = ref[ri, k, 0]
-            r2 = ref[ri, k, 1]
+            if shared_ref:
+                r1, r2, rd1, rd2, rdd1, rdd2 = g1, g2, gd1, gd2, gdd1, gdd2
+            else:
+                ri = ridx[j]
+                r1, r2, rd1, rd2 = ref[ri, k, 0], ref[ri, k, 1], ref[ri, k, 2], ref[ri, k, 3]
+                rdd1, rdd2 = ref[ri, k, 4], ref[ri, k, 5]
             u1, u2, sw1, sw2, sv1, sv2, e1, e2 = control_law(
-                cpar, cstate, i, t, Tc, q1[j], q2[j], w1[j], w2[j], s1, c1, s2, c2, s12, c12,
-                r1, r2, ref[ri, k, 2], ref[ri, k, 3], ref[ri, k, 4], ref[ri, k, 5],
+                cp, cs, j, t, Tc, q1[j], q2[j], w1[j], w2[j], s1, c1, s2, c2, s12, c12,
+                r1, r2, rd1, rd2, rdd1, rdd2,
             )  # fmt: skip
-            u1 = min(max(u1, -tau_max[0, i]), tau_max[0, i])
-            u2 = min(max(u2, -tau_max[1, i]), tau_max[1, i])
+            u1 = min(max(u1, -tmax[0, j]), tmax[0, j])
+            u2 = min(max(u2, -tmax[1, j]), tmax[1, j])
             out[0, j] = sw1
             out[1, j] = sw2
             out[2, j] = sv1
@@ -194,7 +205,7 @@ def _run_block(
                 ac[A_PEAK_TAU, jt, j] = max(ac[A_PEAK_TAU, jt, j], abs(u))
                 ac[A_SUM_DTAU, jt, j] += first * abs(u - up)
                 lo = ac[A_LAST_OUTSIDE, jt, j]
-                ac[A_LAST_OUTSIDE, jt, j] = t if abs(sv) > phi[jt, i] else lo
+                ac[A_LAST_OUTSIDE, jt, j] = t if abs(sv) > ph[jt, j] else lo
                 # 4th-order Butterworth high-pass, two biquads in transposed direct form II
                 y = b00 * u + zhp[0, jt, j]
                 zhp[0, jt, j] = b01 * u - a01 * y + zhp[1, jt, j]
@@ -211,9 +222,8 @@ def _run_block(
             for j in range(nb):
                 i = i0 + j
                 a1, a2 = accel(
-                    plant[0, i], plant[1, i], plant[2, i], plant[3, i], plant[4, i],
-                    plant[5, i], plant[6, i], plant[7, i], plant[8, i],
-                    tc1[j], ts2[j], tc2[j], tc1[j] * tc2[j] - ts1[j] * ts2[j],
+                    pl[0, j], pl[1, j], pl[2, j], pl[3, j], pl[4, j], pl[5, j], pl[6, j],
+                    pl[7, j], pl[8, j], tc1[j], ts2[j], tc2[j], tc1[j] * tc2[j] - ts1[j] * ts2[j],
                     w1[j], w2[j], tau1[j] + da1[j], tau2[j] + da2[j],
                 )  # fmt: skip
                 rec[0, kr, i] = q1[j]
@@ -237,105 +247,114 @@ def _run_block(
             m = 2 * (k * n_sub + sub)
             _disturbance(m + 1, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, dh1, dh2)
             _disturbance(m + 2, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, dn1, dn2)
-            hh = 0.5 * h
-            for j in range(nb):
-                i = i0 + j
-                pa1 = plant[0, i]
-                pa2 = plant[1, i]
-                pa3 = plant[2, i]
-                pg1 = plant[3, i]
-                pg2 = plant[4, i]
-                pb1 = plant[5, i]
-                pb2 = plant[6, i]
-                pf1 = plant[7, i]
-                pf2 = plant[8, i]
-                x1 = q1[j]
-                x2 = q2[j]
-                v1 = w1[j]
-                v2 = w2[j]
-                if sub == 0:
-                    s1 = ts1[j]
-                    c1 = tc1[j]
-                    s2 = ts2[j]
-                    c2 = tc2[j]
-                else:
-                    s1, c1 = sincos(x1)
-                    s2, c2 = sincos(x2)
-                # stage 1
-                k1a, k1b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                                 c1, s2, c2, c1 * c2 - s1 * s2, v1, v2,
-                                 tau1[j] + da1[j], tau2[j] + da2[j])  # fmt: skip
-                # stage 2
-                y1 = x1 + hh * v1
-                y2 = x2 + hh * v2
-                u1 = v1 + hh * k1a
-                u2 = v2 + hh * k1b
-                s1, c1 = sincos(y1)
-                s2, c2 = sincos(y2)
-                k2a, k2b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                                 c1, s2, c2, c1 * c2 - s1 * s2, u1, u2,
-                                 tau1[j] + dh1[j], tau2[j] + dh2[j])  # fmt: skip
-                # stage 3
-                y1 = x1 + hh * u1
-                y2 = x2 + hh * u2
-                z1 = v1 + hh * k2a
-                z2 = v2 + hh * k2b
-                s1, c1 = sincos(y1)
-                s2, c2 = sincos(y2)
-                k3a, k3b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                                 c1, s2, c2, c1 * c2 - s1 * s2, z1, z2,
-                                 tau1[j] + dh1[j], tau2[j] + dh2[j])  # fmt: skip
-                # stage 4
-                y1 = x1 + h * z1
-                y2 = x2 + h * z2
-                p1 = v1 + h * k3a
-                p2 = v2 + h * k3b
-                s1, c1 = sincos(y1)
-                s2, c2 = sincos(y2)
-                k4a, k4b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                                 c1, s2, c2, c1 * c2 - s1 * s2, p1, p2,
-                                 tau1[j] + dn1[j], tau2[j] + dn2[j])  # fmt: skip
-                h6 = h / 6.0
-                q1[j] = x1 + h6 * (v1 + 2.0 * (u1 + z1) + p1)
-                q2[j] = x2 + h6 * (v2 + 2.0 * (u2 + z2) + p2)
-                w1[j] = v1 + h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
-                w2[j] = v2 + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
+            if sub > 0:
+                for j in range(nb):
+                    ts1[j], tc1[j] = sincos(q1[j])
+                    ts2[j], tc2[j] = sincos(q2[j])
+            _rk4(nb, h, pl, q1, q2, w1, w2, ts1, tc1, ts2, tc2, tau1, tau2,
+                 da1, da2, dh1, dh2, dn1, dn2)  # fmt: skip
             for j in range(nb):
                 da1[j] = dn1[j]
                 da2[j] = dn2[j]
         # ---- divergence: mark, keep the failing state, restart the arm at rest ----
-        t_next = (k + 1) * Tc
+        n_bad = 0
         for j in range(nb):
-            bad_f = not (np.isfinite(q1[j]) and np.isfinite(q2[j])
-                         and np.isfinite(w1[j]) and np.isfinite(w2[j]))  # fmt: skip
-            bad_l = (abs(q1[j]) > limits[0] or abs(q2[j]) > limits[0]
-                     or abs(w1[j]) > limits[1] or abs(w2[j]) > limits[1])  # fmt: skip
-            if bad_f or bad_l:
-                i = i0 + j
-                if alive[j]:
-                    alive[j] = False
-                    status[i] = NONFINITE if bad_f else LIMIT
-                    fail[0, i] = t_next
-                    fail[1, i] = q1[j]
-                    fail[2, i] = q2[j]
-                    fail[3, i] = w1[j]
-                    fail[4, i] = w2[j]
-                q1[j] = 0.0
-                q2[j] = 0.0
-                w1[j] = 0.0
-                w2[j] = 0.0
+            size = abs(q1[j]) + abs(q2[j])
+            rate = abs(w1[j]) + abs(w2[j])
+            n_bad += 0 if (size <= limits[0] and rate <= limits[1]) else 1
+        if n_bad > 0:
+            t_next = (k + 1) * Tc
+            for j in range(nb):
+                bad_f = not (np.isfinite(q1[j]) and np.isfinite(q2[j])
+                             and np.isfinite(w1[j]) and np.isfinite(w2[j]))  # fmt: skip
+                bad_l = (abs(q1[j]) > limits[0] or abs(q2[j]) > limits[0]
+                         or abs(w1[j]) > limits[1] or abs(w2[j]) > limits[1])  # fmt: skip
+                if bad_f or bad_l:
+                    i = i0 + j
+                    if alive[j]:
+                        alive[j] = False
+                        status[i] = NONFINITE if bad_f else LIMIT
+                        fail[0, i] = t_next
+                        fail[1, i] = q1[j]
+                        fail[2, i] = q2[j]
+                        fail[3, i] = w1[j]
+                        fail[4, i] = w2[j]
+                    q1[j] = 0.0
+                    q2[j] = 0.0
+                    w1[j] = 0.0
+                    w2[j] = 0.0
     for j in range(nb):
         i = i0 + j
         for r in range(11):
             acc[r, 0, i] = ac[r, 0, j]
             acc[r, 1, i] = ac[r, 1, j]
+        for r in range(cs.shape[0]):
+            cstate[r, i] = cs[r, j]
         x0[0, i] = q1[j]
         x0[1, i] = q2[j]
         x0[2, i] = w1[j]
         x0[3, i] = w2[j]
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy")
+def _rk4(nb, h, pl, q1, q2, w1, w2, ts1, tc1, ts2, tc2, tau1, tau2,
+         da1, da2, dh1, dh2, dn1, dn2):  # fmt: skip
+    """One classical RK4 step of ``h`` s for every arm of the block, torque held."""
+    hh = 0.5 * h
+    h6 = h / 6.0
+    for j in range(nb):
+        pa1 = pl[0, j]
+        pa2 = pl[1, j]
+        pa3 = pl[2, j]
+        pg1 = pl[3, j]
+        pg2 = pl[4, j]
+        pb1 = pl[5, j]
+        pb2 = pl[6, j]
+        pf1 = pl[7, j]
+        pf2 = pl[8, j]
+        x1 = q1[j]
+        x2 = q2[j]
+        v1 = w1[j]
+        v2 = w2[j]
+        s1 = ts1[j]
+        c1 = tc1[j]
+        s2 = ts2[j]
+        c2 = tc2[j]
+        # stage 1
+        k1a, k1b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                         c1, s2, c2, c1 * c2 - s1 * s2, v1, v2,
+                         tau1[j] + da1[j], tau2[j] + da2[j])  # fmt: skip
+        # stage 2
+        u1 = v1 + hh * k1a
+        u2 = v2 + hh * k1b
+        s1, c1 = sincos(x1 + hh * v1)
+        s2, c2 = sincos(x2 + hh * v2)
+        k2a, k2b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                         c1, s2, c2, c1 * c2 - s1 * s2, u1, u2,
+                         tau1[j] + dh1[j], tau2[j] + dh2[j])  # fmt: skip
+        # stage 3
+        z1 = v1 + hh * k2a
+        z2 = v2 + hh * k2b
+        s1, c1 = sincos(x1 + hh * u1)
+        s2, c2 = sincos(x2 + hh * u2)
+        k3a, k3b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                         c1, s2, c2, c1 * c2 - s1 * s2, z1, z2,
+                         tau1[j] + dh1[j], tau2[j] + dh2[j])  # fmt: skip
+        # stage 4
+        p1 = v1 + h * k3a
+        p2 = v2 + h * k3b
+        s1, c1 = sincos(x1 + h * z1)
+        s2, c2 = sincos(x2 + h * z2)
+        k4a, k4b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                         c1, s2, c2, c1 * c2 - s1 * s2, p1, p2,
+                         tau1[j] + dn1[j], tau2[j] + dn2[j])  # fmt: skip
+        q1[j] = x1 + h6 * (v1 + 2.0 * (u1 + z1) + p1)
+        q2[j] = x2 + h6 * (v2 + 2.0 * (u2 + z2) + p2)
+        w1[j] = v1 + h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
+        w2[j] = v2 + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
 def run_batch(
     plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
     tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status, fail,

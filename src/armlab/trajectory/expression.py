@@ -32,9 +32,9 @@ class ExpressionReference(Reference):
     Examples
     --------
     >>> ref = ExpressionReference("0.2 + 0.3*cos(t)", "0.2 - 0.4*sin(t)")
-    >>> q, qd, qdd = ref.evaluate([0.0])
-    >>> q.round(3).tolist(), qd.round(3).tolist()
-    ([[0.5, 0.2]], [[0.0, -0.4]])
+    >>> q, qd, qdd = ref.evaluate([0.0, 1.0])
+    >>> q.shape, qd.round(3).tolist()[0], qdd.round(3).tolist()[0]
+    ((2, 2), [-0.0, -0.4], [-0.3, 0.0])
     """
 
     kind = "expression"

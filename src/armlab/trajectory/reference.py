@@ -23,6 +23,7 @@ Rules for implementers
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
@@ -186,8 +187,7 @@ def reference_from_dict(d: Mapping[str, Any], *, arm: Any = None) -> Reference:
 
 
 def _check_keys(cls: type[Reference], args: Mapping[str, Any]) -> None:
-    import inspect
-
+    """Keys of ``args`` must be ``__init__`` arguments (less ``cls._not_in_dict``)."""
     params = inspect.signature(cls.__init__).parameters
     names = [n for n in params if n != "self"]
     required = [
@@ -196,7 +196,6 @@ def _check_keys(cls: type[Reference], args: Mapping[str, Any]) -> None:
         if n != "self" and p.default is inspect.Parameter.empty and p.kind != p.VAR_KEYWORD
     ]
     allowed = [n for n in names if n not in getattr(cls, "_not_in_dict", ())]
-    allowed += list(getattr(cls, "_extra_dict_keys", ()))
     for key in args:
         if key not in allowed:
             raise ParameterError(
