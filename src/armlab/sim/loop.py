@@ -138,6 +138,8 @@ def _run_block(
     ts2 = np.empty(nb)
     tc2 = np.empty(nb)
     out = np.empty((6, nb))  # tau_sw1, tau_sw2, s1, s2, est1, est2
+    rr = np.empty((6, nb))  # reference r1, r2, rd1, rd2, rdd1, rdd2
+    smp = np.empty((4, nb))  # e1, e2, |tau1 - tau1_prev|, |tau2 - tau2_prev|
     da1 = np.empty(nb)  # disturbance at t
     da2 = np.empty(nb)
     dh1 = np.empty(nb)  # at t + h/2
@@ -151,71 +153,27 @@ def _run_block(
     ac[A_LAST_OUTSIDE] = -1.0
     alive = np.ones(nb, dtype=np.bool_)
     n_rec = rec.shape[1]
-    b00, b01, b02, a01, a02 = sos[0, 0], sos[0, 1], sos[0, 2], sos[0, 4], sos[0, 5]
-    b10, b11, b12, a11, a12 = sos[1, 0], sos[1, 1], sos[1, 2], sos[1, 4], sos[1, 5]
     _disturbance(0, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, da1, da2)
 
     for k in range(n_ctrl + 1):
         t = k * Tc
         after = 1.0 if k >= k_after else 0.0
         first = 1.0 if k > 0 else 0.0
-        g1, g2, gd1, gd2, gdd1, gdd2 = ref[0, k, 0], ref[0, k, 1], ref[0, k, 2], ref[0, k, 3], ref[0, k, 4], ref[0, k, 5]
-        # ---- controller, torque limits, metrics (vectorised over arms) ----
-        for j in range(nb):
-            s1, c1 = sincos(q1[j])
-            s2, c2 = sincos(q2[j])
-            s12 = s1 * c2 + c1 * s2
-            c12 = c1 * c2 - s1 * s2
-            ts1[j] = s1
-            tc1[j] = c1
-            ts2[j] = s2
-            tc2[j] = c2
-            if shared_ref:
-                r1, r2, rd1, rd2, rdd1, rdd2 = g1, g2, gd1, gd2, gdd1, gdd2
-            else:
+        # ---- reference of every arm at this sample (shared: one load, broadcast) ----
+        if shared_ref:
+            for c in range(6):
+                g = ref[0, k, c]
+                for j in range(nb):
+                    rr[c, j] = g
+        else:
+            for j in range(nb):
                 ri = ridx[j]
-                r1, r2, rd1, rd2 = ref[ri, k, 0], ref[ri, k, 1], ref[ri, k, 2], ref[ri, k, 3]
-                rdd1, rdd2 = ref[ri, k, 4], ref[ri, k, 5]
-            u1, u2, sw1, sw2, sv1, sv2, e1, e2 = control_law(
-                cp, cs, j, t, Tc, q1[j], q2[j], w1[j], w2[j], s1, c1, s2, c2, s12, c12,
-                r1, r2, rd1, rd2, rdd1, rdd2,
-            )  # fmt: skip
-            u1 = min(max(u1, -tmax[0, j]), tmax[0, j])
-            u2 = min(max(u2, -tmax[1, j]), tmax[1, j])
-            out[0, j] = sw1
-            out[1, j] = sw2
-            out[2, j] = sv1
-            out[3, j] = sv2
-            out[4, j] = e1
-            out[5, j] = e2
-            # metrics, joint by joint
-            for jt in range(2):
-                e = (r1 - q1[j]) if jt == 0 else (r2 - q2[j])
-                u = u1 if jt == 0 else u2
-                up = tau1[j] if jt == 0 else tau2[j]
-                sv = sv1 if jt == 0 else sv2
-                ae = abs(e)
-                ac[A_SUM_E2, jt, j] += e * e
-                ac[A_MAX_E, jt, j] = max(ac[A_MAX_E, jt, j], ae)
-                ac[A_SUM_E2_AFTER, jt, j] += after * e * e
-                ac[A_MAX_E_AFTER, jt, j] = max(ac[A_MAX_E_AFTER, jt, j], after * ae)
-                ac[A_SUM_ABS_E, jt, j] += ae
-                ac[A_SUM_T_ABS_E, jt, j] += t * ae
-                ac[A_SUM_TAU2, jt, j] += u * u
-                ac[A_PEAK_TAU, jt, j] = max(ac[A_PEAK_TAU, jt, j], abs(u))
-                ac[A_SUM_DTAU, jt, j] += first * abs(u - up)
-                lo = ac[A_LAST_OUTSIDE, jt, j]
-                ac[A_LAST_OUTSIDE, jt, j] = t if abs(sv) > ph[jt, j] else lo
-                # 4th-order Butterworth high-pass, two biquads in transposed direct form II
-                y = b00 * u + zhp[0, jt, j]
-                zhp[0, jt, j] = b01 * u - a01 * y + zhp[1, jt, j]
-                zhp[1, jt, j] = b02 * u - a02 * y
-                y2 = b10 * y + zhp[2, jt, j]
-                zhp[2, jt, j] = b11 * y - a11 * y2 + zhp[3, jt, j]
-                zhp[3, jt, j] = b12 * y - a12 * y2
-                ac[A_SUM_HP2, jt, j] += y2 * y2
-            tau1[j] = u1
-            tau2[j] = u2
+                for c in range(6):
+                    rr[c, j] = ref[ri, k, c]
+        # ---- controller, torque limits, metrics (vectorised over arms) ----
+        _control(nb, t, Tc, cp, cs, rr, tmax, q1, q2, w1, w2, ts1, tc1, ts2, tc2, tau1, tau2,
+                 out, smp)  # fmt: skip
+        _metrics(nb, t, after, first, tau1, tau2, out, smp, ph, ac, zhp, sos)
         # ---- recording (decimated, on request) ----
         if n_rec > 0 and k % rec_stride == 0 and k // rec_stride < n_rec:
             kr = k // rec_stride
@@ -294,6 +252,94 @@ def _run_block(
         x0[1, i] = q2[j]
         x0[2, i] = w1[j]
         x0[3, i] = w2[j]
+
+
+@njit(cache=True, error_model="numpy")
+def _control(nb, t, Tc, cp, cs, rr, tmax, q1, q2, w1, w2, ts1, tc1, ts2, tc2,
+             tau1, tau2, out, smp):  # fmt: skip
+    """Call the law for every arm of the block and clip its torque to the limits.
+
+    Writes the new torque to ``tau``, the law's other outputs to ``out`` and the samples
+    the metrics need (errors and torque increments) to ``smp``.
+    """
+    for j in range(nb):
+        x1 = q1[j]
+        x2 = q2[j]
+        s1, c1 = sincos(x1)
+        s2, c2 = sincos(x2)
+        ts1[j] = s1
+        tc1[j] = c1
+        ts2[j] = s2
+        tc2[j] = c2
+        r1 = rr[0, j]
+        r2 = rr[1, j]
+        u1, u2, sw1, sw2, sv1, sv2, e1, e2 = control_law(
+            cp, cs, j, t, Tc, x1, x2, w1[j], w2[j], s1, c1, s2, c2,
+            s1 * c2 + c1 * s2, c1 * c2 - s1 * s2, r1, r2, rr[2, j], rr[3, j], rr[4, j], rr[5, j],
+        )  # fmt: skip
+        m1 = tmax[0, j]
+        m2 = tmax[1, j]
+        u1 = m1 if u1 > m1 else (-m1 if u1 < -m1 else u1)
+        u2 = m2 if u2 > m2 else (-m2 if u2 < -m2 else u2)
+        out[0, j] = sw1
+        out[1, j] = sw2
+        out[2, j] = sv1
+        out[3, j] = sv2
+        out[4, j] = e1
+        out[5, j] = e2
+        smp[0, j] = r1 - x1
+        smp[1, j] = r2 - x2
+        smp[2, j] = abs(u1 - tau1[j])
+        smp[3, j] = abs(u2 - tau2[j])
+        tau1[j] = u1
+        tau2[j] = u2
+
+
+@njit(cache=True, error_model="numpy")
+def _metrics(nb, t, after, first, tau1, tau2, out, smp, ph, ac, zhp, sos):
+    """Accumulate the metrics of one sample (rows of ``ACC_FIELDS``).
+
+    Split into short loops over arms: each touches few arrays, so that LLVM's runtime
+    alias checks stay within its limits and every loop vectorises.
+    """
+    for jt in range(2):
+        e = smp[jt]
+        for j in range(nb):
+            x = e[j]
+            ae = abs(x)
+            ac[A_SUM_E2, jt, j] += x * x
+            ac[A_SUM_E2_AFTER, jt, j] += after * x * x
+            ac[A_SUM_ABS_E, jt, j] += ae
+            ac[A_SUM_T_ABS_E, jt, j] += t * ae
+        for j in range(nb):
+            ae = abs(e[j])
+            ac[A_MAX_E, jt, j] = max(ac[A_MAX_E, jt, j], ae)
+            ac[A_MAX_E_AFTER, jt, j] = max(ac[A_MAX_E_AFTER, jt, j], after * ae)
+        u = tau1 if jt == 0 else tau2
+        du = smp[2 + jt]
+        for j in range(nb):
+            ac[A_SUM_TAU2, jt, j] += u[j] * u[j]
+            ac[A_PEAK_TAU, jt, j] = max(ac[A_PEAK_TAU, jt, j], abs(u[j]))
+            ac[A_SUM_DTAU, jt, j] += first * du[j]
+        sv = out[2 + jt]
+        for j in range(nb):
+            lo = ac[A_LAST_OUTSIDE, jt, j]
+            ac[A_LAST_OUTSIDE, jt, j] = t if abs(sv[j]) > ph[jt, j] else lo
+        # 4th-order Butterworth high-pass: two biquads in transposed direct form II
+        z0 = zhp[0, jt]
+        z1 = zhp[1, jt]
+        z2 = zhp[2, jt]
+        z3 = zhp[3, jt]
+        hp = ac[A_SUM_HP2, jt]
+        for j in range(nb):
+            x = u[j]
+            y = sos[0, 0] * x + z0[j]
+            z0[j] = sos[0, 1] * x - sos[0, 4] * y + z1[j]
+            z1[j] = sos[0, 2] * x - sos[0, 5] * y
+            y2 = sos[1, 0] * y + z2[j]
+            z2[j] = sos[1, 1] * y - sos[1, 4] * y2 + z3[j]
+            z3[j] = sos[1, 2] * y - sos[1, 5] * y2
+            hp[j] += y2 * y2
 
 
 @njit(cache=True, error_model="numpy")

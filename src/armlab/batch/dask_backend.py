@@ -1,0 +1,102 @@
+"""Running the chunks of a sweep on Dask (``distributed``).
+
+Each chunk is one task: the worker rebuilds the chunk's runs from the plan (the study and
+its base scenario, sent with every task as a few kB of pickle), simulates them with one
+numba thread (a worker process is one core) and returns the rows as a pyarrow Table.  The
+client writes each chunk file as its task finishes, so workers need no shared file system.
+
+If a worker dies in the middle of a chunk, the scheduler runs the chunk again on another
+worker (``distributed`` does so by itself for tasks lost with their worker); the chunk is
+written once, when a result arrives.  A chunk's rows depend only on the plan and the chunk
+number, so which worker ran it, and how often, does not matter.
+"""
+
+from __future__ import annotations
+
+import pickle
+from collections.abc import Callable, Sequence
+from typing import Any
+
+__all__ = ["chunk_task", "run_dask"]
+
+_PLANS: dict[str, Any] = {}
+
+
+def chunk_task(payload: bytes, digest: str, chunk: int):
+    """The Dask task of one chunk: its rows, simulated with one numba thread."""
+    from armlab.batch.sweep import run_chunk
+
+    plan = _PLANS.get(digest)
+    if plan is None:
+        plan = pickle.loads(payload)
+        _PLANS.clear()
+        _PLANS[digest] = plan
+    return run_chunk(plan, chunk, threads=1)
+
+
+def _worker_setup() -> None:  # runs in every worker process
+    import os
+
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    try:
+        import numba
+
+        numba.set_num_threads(1)
+    except Exception:  # noqa: BLE001 - numba not yet initialised: the env var holds
+        pass
+
+
+def run_dask(
+    plan,
+    chunks: Sequence[int],
+    on_result: Callable[[int, Any], None],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+) -> None:
+    """Run ``chunks`` of ``plan`` on Dask, calling ``on_result(chunk, table)`` as they finish.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Start a ``LocalCluster`` of ``workers`` processes with one thread each (on
+        127.0.0.1, no dashboard), closed at the end.
+    scheduler : str, optional
+        Address of an existing scheduler (``tcp://host:port``); its workers must have
+        armlab installed.
+    """
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(
+            n_workers=int(workers or 1),
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+        )
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    try:
+        client.run(_worker_setup)
+        payload = pickle.dumps(plan, protocol=pickle.HIGHEST_PROTOCOL)
+        futures = {}
+        for c in chunks:
+            f = client.submit(
+                chunk_task, payload, plan.digest, c,
+                key=f"armlab-sweep-{plan.digest[:12]}-chunk-{c:05d}",
+                pure=False, retries=2,
+            )  # fmt: skip
+            futures[f.key] = (c, f)
+        for fut in as_completed([f for _, f in futures.values()]):
+            c, _ = futures[fut.key]
+            table = fut.result()
+            on_result(c, table)
+            fut.release()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

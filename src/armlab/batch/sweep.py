@@ -1,0 +1,736 @@
+"""Planning, chunking, execution and resumption of a sweep.
+
+A sweep turns a study (:mod:`armlab.batch.study`) into runs, cuts them into chunks of
+``chunk_size`` consecutive run indices and simulates each chunk as one
+:func:`~armlab.sim.simulate_batch` call.  Every finished chunk is written at once and
+atomically (``DIR/chunks/chunk_00012.parquet``, a temporary file then ``os.replace``), so an
+interrupted sweep loses at most the chunks in flight; ``resume=True`` skips the chunks
+present.  When all chunks are there they are joined into ``DIR/runs.parquet`` (one row per
+run, sorted by run index) and the summary is written (:mod:`armlab.batch.summary`).
+
+Where the chunks run:
+
+* default: in this process, on all cores (numba threads of the compiled loop); several
+  chunks are simulated in one call when a chunk is smaller than the loop's thread blocks;
+* ``workers=N``: a local Dask cluster of N single-threaded worker processes;
+* ``scheduler="tcp://host:port"``: an existing Dask cluster.
+
+A row depends only on the study and its run index, so all three give the same table.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import pickle
+import time
+import warnings
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from armlab.batch.study import RandomVar, Study, load_study
+from armlab.errors import ArmlabError, ScenarioError
+
+__all__ = ["Plan", "ResumeError", "make_plan", "run_chunk", "run_sweep"]
+
+#: Status code of a run whose realised scenario is invalid (e.g. a normal draw of a
+#: negative mass); codes 0-2 are the loop's (success, non-finite, beyond the limits).
+INVALID = 3
+STATUS_TEXT = {0: "success", 1: "non-finite state", 2: "state beyond the limits",
+               INVALID: "invalid inputs"}  # fmt: skip
+
+MANIFEST = "manifest.json"
+RUNS = "runs.parquet"
+CHUNKS = "chunks"
+FORMAT = 1
+
+
+class ResumeError(ArmlabError, ValueError):
+    """The output folder holds another sweep (or is not a sweep) and cannot be resumed."""
+
+
+def _version() -> str:
+    try:
+        from armlab import __version__
+
+        return str(__version__)
+    except ImportError:  # pragma: no cover
+        return "unknown"
+
+
+# --------------------------------------------------------------------------- columns
+
+
+@dataclass(frozen=True)
+class Column:
+    """One input column group: ``kind`` is 'int', 'float', 'vector' (m floats) or 'json'."""
+
+    name: str
+    kind: str
+    size: int = 1
+
+    def names(self) -> list[str]:
+        if self.kind == "vector":
+            return [f"{self.name}_{k}" for k in range(1, self.size + 1)]
+        return [self.name]
+
+
+def _kind_of(values: Sequence[Any]) -> tuple[str, int]:
+    def num(v: Any) -> bool:
+        return isinstance(v, int | float) and not isinstance(v, bool)
+
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+        return "int", 1
+    if all(num(v) for v in values):
+        return "float", 1
+    sizes = {len(v) for v in values if isinstance(v, list | tuple)}
+    if len(sizes) == 1 and all(isinstance(v, list | tuple) and all(num(x) for x in v)
+                               for v in values):  # fmt: skip
+        return "vector", sizes.pop()
+    return "json", 1
+
+
+def _input_columns(study: Study) -> list[tuple[Column, str]]:
+    """Input columns ``(column, source)``; ``source`` is the entry column or a path."""
+    out: list[tuple[Column, str]] = []
+    seen: set[str] = {"seed"}  # the realised seed has its own column
+    for _, entry in study.entries():
+        if isinstance(entry, RandomVar):
+            if entry.distribution == "integers":
+                kind, size = "int", 1
+            elif entry.size is None:
+                kind, size = "float", 1
+            else:
+                kind, size = "vector", entry.size
+            samples = None
+        else:
+            samples = entry.axis_values()
+            kind, size = _kind_of(samples)
+        names = [entry.column] + [p for p in entry.paths if p != entry.column]
+        for name in names:
+            if name in seen:
+                continue
+            seen.add(name)
+            k, s = kind, size
+            if name != entry.column and entry.scale is not None:
+                k = "float" if kind in ("int", "float") else k
+            out.append((Column(name, k, s), name))
+    return out
+
+
+def _metric_columns() -> list[str]:
+    from armlab.sim.engine import METRICS
+
+    return [f"{m}_{j}" for m in METRICS for j in (1, 2)]
+
+
+# --------------------------------------------------------------------------- plan
+
+
+@dataclass
+class Plan:
+    """Everything a chunk needs: picklable, sent as is to Dask workers."""
+
+    study: Study
+    study_text: str
+    study_path: str
+    base: Any  # armlab.scenarios.Scenario with the study's fixed overrides applied
+    base_dict: dict[str, Any]
+    digest: str
+    version: str
+    steps_per_run: int
+    columns: list[tuple[Column, str]] = field(default_factory=list)
+    controller_type: str = ""
+    _config: Any = None
+
+    @property
+    def n_runs(self) -> int:
+        return self.study.n_runs
+
+    @property
+    def n_chunks(self) -> int:
+        return self.study.n_chunks
+
+    def config(self):
+        if self._config is None:
+            self._config = self.base.sim_config()
+        return self._config
+
+    def scenario(self, index: int):
+        """The realised scenario of run ``index`` (ScenarioError if invalid)."""
+        _, overrides = self.study.realise(index)
+        return _apply(self.base, overrides, f"run {index}")
+
+    def metadata(self) -> dict[bytes, bytes]:
+        """Key-value metadata of the Parquet files (armlab version, study, hash)."""
+        return {
+            b"armlab.version": self.version.encode(),
+            b"armlab.study_hash": self.digest.encode(),
+            b"armlab.study_toml": self.study_text.encode(),
+            b"armlab.study_json": json.dumps(self.study.canonical(), sort_keys=True).encode(),
+            b"armlab.base_scenario": json.dumps(self.base_dict, sort_keys=True,
+                                                default=str).encode(),  # fmt: skip
+            b"armlab.n_runs": str(self.n_runs).encode(),
+        }
+
+
+def _apply(scenario, overrides: dict[str, Any], where: str):
+    if not overrides:
+        return scenario
+    try:
+        return scenario.with_overrides(overrides)
+    except ScenarioError as e:
+        raise ScenarioError(f"{where}: {e}") from None
+
+
+def _load_base(study: Study, study_dir: Path):
+    from armlab.scenarios import load_scenario
+
+    base = study.base
+    candidate = Path(base) if Path(base).is_absolute() else study_dir / base
+    looks_like_path = base.endswith(".toml") or "/" in base or os.sep in base
+    target: Any = candidate if (looks_like_path or candidate.is_file()) else base
+    try:
+        return load_scenario(target)
+    except ScenarioError as e:
+        raise ScenarioError(f"`base`: {e}") from None
+    except (OSError, ArmlabError, ValueError) as e:
+        raise ScenarioError(f"`base`: cannot load scenario {base!r}: {e}") from None
+
+
+def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") -> Plan:
+    """Check a study against its base scenario and plan its runs.
+
+    Loads the base scenario, applies the fixed ``overrides``, then the varied overrides of
+    several runs (one per grid value, plus run 0), so that every key path and value type is
+    checked before any run starts.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the study key (``grid[1]`` ...), the scenario key path and the reason.
+    """
+    study_dir = Path(study_path).parent if study_path != "<study>" else Path.cwd()
+    base0 = _load_base(study, study_dir)
+    try:
+        base = base0.with_overrides(study.overrides) if study.overrides else base0
+    except ScenarioError as e:
+        raise ScenarioError(f"invalid study: `overrides`: {e}") from None
+    config = base.sim_config()
+    ctrl_type = base.controller.type
+    for index in study.validation_indices():
+        values, overrides = study.realise(index)
+        try:
+            sc = base.with_overrides(overrides)
+        except ScenarioError as e:
+            where = _blame(study, overrides, str(e))
+            raise ScenarioError(
+                f"invalid study: {where}: applied to base scenario {study.base!r} "
+                f"(run {index}): {e}"
+            ) from None
+        if sc.sim_config() != config or sc.controller.type != ctrl_type:  # pragma: no cover
+            raise ScenarioError("invalid study: the varied keys change the sim settings")
+    n_ctrl = config.n_ctrl
+    plan = Plan(
+        study=study,
+        study_text=text,
+        study_path=str(study_path),
+        base=base,
+        base_dict=base.to_dict(),
+        digest="",
+        version=_version(),
+        steps_per_run=int(n_ctrl * config.n_sub),
+        columns=_input_columns(study),
+        controller_type=ctrl_type,
+    )
+    plan.digest = study.digest({"base": plan.base_dict, "version": plan.version})
+    return plan
+
+
+def _blame(study: Study, overrides: dict[str, Any], message: str) -> str:
+    """The study entry whose key path the scenario error names (best effort)."""
+    for where, entry in study.entries():
+        for p in entry.paths:
+            if f"`{p}" in message or repr(p) in message or p in message:
+                return f"`{where}` (path {p!r})"
+    return "a varied key"
+
+
+# --------------------------------------------------------------------------- chunks
+
+
+def _build(plan: Plan, start: int, stop: int):
+    """Runs of ``[start, stop)``: ``(runs, positions, values, seeds, errors)``."""
+    config = plan.config()
+    runs, pos, vals, seeds, errors = [], [], [], [], []
+    for k, index in enumerate(range(start, stop)):
+        values, overrides = plan.study.realise(index)
+        vals.append(values)
+        err = ""
+        try:
+            sc = plan.base.with_overrides(overrides) if overrides else plan.base
+            if sc.controller.type != plan.controller_type or sc.sim_config() != config:
+                raise ScenarioError("the varied keys change the controller type or sim settings")
+            run = sc.to_run()
+        except (ArmlabError, ValueError, TypeError) as e:
+            err = str(e) or type(e).__name__
+            seeds.append(int(overrides.get("seed", plan.base.seed)))
+        else:
+            runs.append(run)
+            pos.append(k)
+            seeds.append(int(run.seed))
+        errors.append(err)
+    return runs, pos, vals, seeds, errors
+
+
+def _simulate(plan: Plan, runs: list, threads: int | None):
+    from armlab.sim import simulate_batch
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the sampling warning is given once, by the plan
+        return simulate_batch(runs, plan.config(), threads=threads, warn=False)
+
+
+def _table(plan: Plan, start: int, stop: int, built, result, offset: int = 0):
+    """The rows of chunk ``[start, stop)`` as a pyarrow Table (no metadata)."""
+    import pyarrow as pa
+
+    runs, pos, vals, seeds, errors = built
+    n = stop - start
+    cols: dict[str, Any] = {"index": pa.array(np.arange(start, stop, dtype=np.int64))}
+    for col, src in plan.columns:
+        raw = [v.get(src, _path_value(plan, v, src)) for v in vals]
+        if col.kind == "int":
+            cols[col.name] = pa.array(np.asarray(raw, dtype=np.int64))
+        elif col.kind == "float":
+            cols[col.name] = pa.array(np.asarray(raw, dtype=np.float64))
+        elif col.kind == "vector":
+            arr = np.asarray(raw, dtype=np.float64).reshape(n, col.size)
+            for k, name in enumerate(col.names()):
+                cols[name] = pa.array(arr[:, k])
+        else:
+            cols[col.name] = pa.array([json.dumps(x, sort_keys=True) for x in raw], pa.string())
+    cols["seed"] = pa.array(np.asarray(seeds, dtype=np.uint64))
+    status = np.full(n, INVALID, dtype=np.int8)
+    fail_time = np.full(n, np.nan)
+    metrics = {m: np.full(n, np.nan) for m in _metric_columns()}
+    if pos:
+        p = np.asarray(pos)
+        sl = slice(offset, offset + len(pos))
+        status[p] = result.status[sl]
+        fail_time[p] = result.fail_time[sl]
+        for name, arr in result.metrics.items():
+            metrics[f"{name}_1"][p] = arr[sl, 0]
+            metrics[f"{name}_2"][p] = arr[sl, 1]
+    for name, arr in metrics.items():
+        cols[name] = pa.array(arr)
+    cols["status"] = pa.array(status)
+    cols["fail_time"] = pa.array(fail_time)
+    cols["success"] = pa.array(success_mask(plan.study, metrics, status))
+    cols["error"] = pa.array(errors, pa.string())
+    return pa.table(cols)
+
+
+def _path_value(plan: Plan, values: dict[str, Any], path: str) -> Any:
+    """The value a scaled path received (not stored in ``values``)."""
+    for _, entry in plan.study.entries():
+        if path in entry.paths and entry.column in values:
+            return entry.assign(values[entry.column])[path]
+    raise KeyError(path)  # pragma: no cover
+
+
+def success_mask(study: Study, metrics: dict[str, np.ndarray], status: np.ndarray) -> np.ndarray:
+    """Runs that finished (status 0) with every ``[success]`` metric below its bound."""
+    ok = np.asarray(status) == 0
+    with np.errstate(invalid="ignore"):
+        for name, bound in study.success.items():
+            joints = [name] if name.endswith(("_1", "_2")) else [f"{name}_1", f"{name}_2"]
+            for j in joints:
+                ok &= np.asarray(metrics[j]) < bound
+    return ok
+
+
+def run_chunk(plan: Plan, chunk: int, threads: int | None = None):
+    """Simulate chunk number ``chunk`` and return its rows (a pyarrow Table)."""
+    start, stop = plan.study.chunk_bounds(chunk)
+    built = _build(plan, start, stop)
+    result = _simulate(plan, built[0], threads) if built[0] else None
+    return _table(plan, start, stop, built, result)
+
+
+def run_chunks(plan: Plan, chunks: Sequence[int], threads: int | None = None) -> list:
+    """Simulate several chunks in one batch (to fill every thread); a Table per chunk."""
+    bounds = [plan.study.chunk_bounds(c) for c in chunks]
+    builts = [_build(plan, a, b) for a, b in bounds]
+    all_runs = [r for b in builts for r in b[0]]
+    result = _simulate(plan, all_runs, threads) if all_runs else None
+    out, offset = [], 0
+    for (a, b), built in zip(bounds, builts, strict=True):
+        out.append(_table(plan, a, b, built, result, offset))
+        offset += len(built[0])
+    return out
+
+
+# --------------------------------------------------------------------------- files
+
+
+def chunk_path(out: Path, chunk: int) -> Path:
+    return out / CHUNKS / f"chunk_{chunk:05d}.parquet"
+
+
+def write_table_atomic(table, path: Path, metadata: dict[bytes, bytes] | None = None) -> None:
+    """Write ``table`` to ``path`` through a temporary file and ``os.replace``."""
+    import pyarrow.parquet as pq
+
+    if metadata:
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), **metadata})
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        pq.write_table(table, tmp)
+        with open(tmp, "rb") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _chunk_ok(plan: Plan, path: Path, chunk: int) -> bool:
+    import pyarrow.parquet as pq
+
+    try:
+        meta = pq.read_metadata(path)
+        kv = meta.metadata or {}
+    except Exception:  # noqa: BLE001 - unreadable file: recompute the chunk
+        return False
+    start, stop = plan.study.chunk_bounds(chunk)
+    return (
+        kv.get(b"armlab.study_hash") == plan.digest.encode()
+        and kv.get(b"armlab.chunk") == str(chunk).encode()
+        and meta.num_rows == stop - start
+    )
+
+
+def _prepare_out(plan: Plan, out: Path, resume: bool) -> list[int]:
+    """Create / check ``out`` and return the chunks still to run."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / CHUNKS).mkdir(exist_ok=True)
+    for tmp in (out / CHUNKS).glob(".chunk_*.tmp"):  # left by a killed writer
+        tmp.unlink(missing_ok=True)
+    man_path = out / MANIFEST
+    existing = sorted((out / CHUNKS).glob("chunk_*.parquet"))
+    if man_path.exists():
+        if not resume:
+            raise ResumeError(
+                f"{out} already holds a sweep ({MANIFEST}); pass --resume to continue it, "
+                "or choose an empty --out folder"
+            )
+        try:
+            man = json.loads(man_path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as e:
+            raise ResumeError(f"cannot read {man_path}: {e}") from None
+        if man.get("study_hash") != plan.digest:
+            why = ""
+            if man.get("armlab_version") != plan.version:
+                why = (f" (written by armlab {man.get('armlab_version')}, this is "
+                       f"{plan.version})")  # fmt: skip
+            raise ResumeError(
+                f"cannot resume {out}: it holds a sweep of another study (study hash "
+                f"{str(man.get('study_hash'))[:12]}, this study {plan.digest[:12]}){why}; the "
+                "study file, its base scenario or armlab changed. Restore them, or use a "
+                "new --out folder"
+            )
+    elif existing:
+        raise ResumeError(
+            f"{out / CHUNKS} holds chunk files but no {MANIFEST}: not a sweep folder this "
+            "can resume; choose an empty --out folder"
+        )
+    manifest = {
+        "format": FORMAT,
+        "armlab_version": plan.version,
+        "study_hash": plan.digest,
+        "study_file": plan.study_path,
+        "base": plan.study.base,
+        "n_runs": plan.n_runs,
+        "n_chunks": plan.n_chunks,
+        "chunk_size": plan.study.chunk_size,
+        "steps_per_run": plan.steps_per_run,
+        "study_toml": plan.study_text,
+    }
+    write_text_atomic(man_path, json.dumps(manifest, indent=2) + "\n")
+    todo = []
+    for c in range(plan.n_chunks):
+        p = chunk_path(out, c)
+        if p.exists() and _chunk_ok(plan, p, c):
+            continue
+        p.unlink(missing_ok=True)
+        todo.append(c)
+    return todo
+
+
+def _save_chunk(plan: Plan, out: Path, chunk: int, table) -> None:
+    meta = {**plan.metadata(), b"armlab.chunk": str(chunk).encode()}
+    write_table_atomic(table, chunk_path(out, chunk), meta)
+
+
+def combine(plan: Plan, out: Path):
+    """Join the chunk files into ``DIR/runs.parquet`` (sorted by index, each run once)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    tables = []
+    for c in range(plan.n_chunks):
+        t = pq.read_table(chunk_path(out, c))
+        tables.append(t.replace_schema_metadata(None))
+    table = pa.concat_tables(tables)
+    table = table.sort_by("index")
+    idx = table.column("index").to_numpy()
+    if idx.size != plan.n_runs or not np.array_equal(idx, np.arange(plan.n_runs)):
+        raise RuntimeError(  # pragma: no cover - guards the bookkeeping
+            f"the chunks of {out} do not hold every run exactly once"
+        )
+    write_table_atomic(table, out / RUNS, plan.metadata())
+    return table
+
+
+# --------------------------------------------------------------------------- progress
+
+
+class _Progress:
+    """A rich display of runs done, runs/s, arm-steps/s and time left (or nothing)."""
+
+    def __init__(self, plan: Plan, done: int, enabled: bool) -> None:
+        self.plan = plan
+        self.total = plan.n_runs
+        self.done0 = done
+        self.done = done
+        self.t0 = time.perf_counter()
+        self.enabled = enabled
+        self._p = None
+        if enabled:
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
+
+            self._p = Progress(
+                TextColumn("[bold]sweep[/]"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("runs"),
+                TextColumn("{task.fields[rate]}"),
+                TimeElapsedColumn(),
+                TextColumn("left"),
+                TimeRemainingColumn(),
+            )
+            self._p.start()
+            self._task = self._p.add_task("runs", total=self.total, completed=done,
+                                          rate="")  # fmt: skip
+
+    def rates(self) -> tuple[float, float, float]:
+        dt = max(time.perf_counter() - self.t0, 1e-9)
+        runs = self.done - self.done0
+        return dt, runs / dt, runs * self.plan.steps_per_run / dt
+
+    def advance(self, n: int) -> None:
+        self.done += n
+        if self._p is not None:
+            _, rps, sps = self.rates()
+            self._p.update(self._task, advance=n,
+                           rate=f"{rps:,.1f} runs/s  {sps / 1e6:,.2f} M arm-steps/s")  # fmt: skip
+
+    def close(self) -> None:
+        if self._p is not None:
+            self._p.stop()
+            self._p = None
+
+
+# --------------------------------------------------------------------------- execution
+
+
+def _groups(plan: Plan, chunks: list[int], threads: int | None) -> Iterable[list[int]]:
+    """Consecutive chunks whose runs fill every thread block of the compiled loop."""
+    import numba
+
+    from armlab.sim import loop
+
+    n_threads = threads or numba.get_num_threads()
+    target = max(plan.study.chunk_size, getattr(loop, "BLOCK", 512) * n_threads)
+    group: list[int] = []
+    size = 0
+    for c in chunks:
+        a, b = plan.study.chunk_bounds(c)
+        group.append(c)
+        size += b - a
+        if size >= target:
+            yield group
+            group, size = [], 0
+    if group:
+        yield group
+
+
+def _run_local(plan: Plan, out: Path, chunks: list[int], progress: _Progress,
+               threads: int | None) -> None:  # fmt: skip
+    for group in _groups(plan, chunks, threads):
+        tables = run_chunks(plan, group, threads)
+        for c, t in zip(group, tables, strict=True):
+            _save_chunk(plan, out, c, t)
+            progress.advance(t.num_rows)
+
+
+def _sampling_warning(plan: Plan) -> str | None:
+    try:
+        run = plan.base.to_run()
+    except (ArmlabError, ValueError):  # pragma: no cover
+        return None
+    return run.controller.sampling_warning(plan.config().period)
+
+
+def run_sweep(
+    study: Path,
+    out: Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    threads: int | None = None,
+    on_chunk: Callable[[int], None] | None = None,
+) -> Path:
+    """Run the study file ``study`` into folder ``out``; return ``out / "runs.parquet"``.
+
+    Parameters
+    ----------
+    study : Path
+        Study file (TOML, see ``docs/sweeps.md``).
+    out : Path
+        Output folder: ``manifest.json``, ``chunks/``, ``runs.parquet``, ``summary.json``,
+        ``summary.md``, figures and ``worst/`` (the worst runs as scenario files).
+    workers : int, optional
+        Start a local Dask cluster of this many single-threaded worker processes.
+    scheduler : str, optional
+        Address of an existing Dask scheduler (``tcp://host:port``).
+    resume : bool
+        Continue the sweep already in ``out`` (same study), skipping finished chunks.
+    progress : bool
+        Show a progress display and print the summary.
+    threads : int, optional
+        numba threads of an in-process sweep (default: all cores).
+    on_chunk : callable, optional
+        Called with each chunk number once its file is written (for tools and tests).
+
+    Raises
+    ------
+    ScenarioError
+        The study is invalid (raised before any run starts).
+    ResumeError
+        ``out`` holds another sweep, or holds one and ``resume`` is false.
+    """
+    if workers is not None and scheduler is not None:
+        raise ScenarioError("give either `workers` or `scheduler`, not both")
+    if workers is not None and workers < 1:
+        raise ScenarioError(f"`workers` must be >= 1, got {workers}")
+    study_path = Path(study)
+    out = Path(out)
+    st, text = load_study(study_path)
+    plan = make_plan(st, text, study_path)
+    msg = _sampling_warning(plan)
+    if msg:
+        from armlab.errors import SamplingWarning
+
+        warnings.warn(msg, SamplingWarning, stacklevel=2)
+    todo = _prepare_out(plan, out, resume)
+    done = plan.n_runs - sum(b - a for a, b in map(st.chunk_bounds, todo))
+    bar = _Progress(plan, done, progress)
+    t0 = time.perf_counter()
+
+    def saved(chunk: int, table) -> None:
+        _save_chunk(plan, out, chunk, table)
+        bar.advance(table.num_rows)
+        if on_chunk is not None:
+            on_chunk(chunk)
+
+    try:
+        if todo and (workers is not None or scheduler is not None):
+            from armlab.batch.dask_backend import run_dask
+
+            run_dask(plan, todo, saved, workers=workers, scheduler=scheduler)
+        elif todo:
+            for group in _groups(plan, todo, threads):
+                for c, t in zip(group, run_chunks(plan, group, threads), strict=True):
+                    saved(c, t)
+    finally:
+        bar.close()
+    elapsed, rps, sps = bar.rates()
+    table = combine(plan, out)
+    from armlab.batch.summary import write_summary
+
+    throughput = {
+        "runs_this_session": bar.done - bar.done0,
+        "seconds": round(time.perf_counter() - t0, 3),
+        "runs_per_s": rps,
+        "arm_steps_per_s": sps,
+        "steps_per_run": plan.steps_per_run,
+        "backend": "dask-scheduler" if scheduler else (f"dask-local-{workers}" if workers
+                                                       else "in-process"),  # fmt: skip
+    }
+    summary = write_summary(plan, table, out, throughput=throughput)
+    if progress:
+        _print_summary(summary, out)
+    return out / RUNS
+
+
+def _print_summary(summary: dict[str, Any], out: Path) -> None:
+    from rich.console import Console
+
+    c = Console()
+    s = summary["success"]
+    tp = summary["throughput"]
+    c.print(
+        f"[bold]{summary['n_runs']}[/] runs: success {s['n_success']}/{summary['n_runs']} = "
+        f"{100 * s['rate']:.1f} % (95 % CI {100 * s['ci95'][0]:.1f} - "
+        f"{100 * s['ci95'][1]:.1f} %), criterion: {s['criterion']}"
+    )
+    if tp["runs_this_session"]:
+        c.print(
+            f"throughput: {tp['runs_per_s']:,.1f} runs/s, {tp['arm_steps_per_s']:,.3g} "
+            f"arm-steps/s ({tp['runs_this_session']} runs in {tp['seconds']:.2f} s, "
+            f"{tp['backend']})"
+        )
+    for w in summary.get("worst", [])[:5]:
+        c.print(f"  worst run {w['index']}: {w['replay']}", soft_wrap=True)
+    c.print(f"results: {out / RUNS}, summary: {out / 'summary.md'}")
+
+
+def load_plan_from_out(out: Path) -> Plan:  # pragma: no cover - convenience
+    """Plan of the sweep in ``out`` from the study text stored in its manifest."""
+    man = json.loads((Path(out) / MANIFEST).read_text(encoding="utf-8"))
+    import tomllib
+
+    from armlab.batch.study import parse_study
+
+    st = parse_study(tomllib.loads(man["study_toml"]), repr(man["study_file"]))
+    return make_plan(st, man["study_toml"], man["study_file"])
+
+
+def _dumps(plan: Plan) -> bytes:
+    return pickle.dumps(plan, protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def _isfinite(x: float) -> bool:  # pragma: no cover
+    return math.isfinite(x)

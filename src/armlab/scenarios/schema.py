@@ -1,0 +1,714 @@
+"""The scenario schema: pydantic models of a scenario file and their validation.
+
+A scenario file is TOML (format in ``docs/scenarios.md``).  The models here check its
+structure (every table rejects unknown keys, numbers are numbers, strings are strings)
+and then its meaning, by building the objects the simulator runs: the plant and the
+nominal arm (:class:`~armlab.model.TwoLinkArm`), the controller
+(:func:`~armlab.control.make_controller`), the reference
+(:func:`~armlab.trajectory.reference_from_dict`), the disturbance
+(:meth:`~armlab.disturbance.Disturbance.from_dict`) and the time settings
+(:class:`~armlab.sim.SimConfig`).
+
+Every problem becomes one :class:`~armlab.errors.ScenarioError` whose message names the key
+path, the value and what is allowed::
+
+    scenario.toml: `controller.K`: value [24] is invalid: must have 2 entries (joint 1, joint 2)
+
+:func:`validate` is the one entry point that turns a plain dictionary into a
+:class:`Scenario` with such messages; ``Scenario(**data)`` raises pydantic's own error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import re
+from collections.abc import Mapping
+from typing import Annotated, Any, ClassVar
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictInt,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from armlab.errors import ArmlabError, ScenarioError
+from armlab.model import TwoLinkArm
+
+__all__ = [
+    "ControllerSpec",
+    "DisturbanceSpec",
+    "InitialSpec",
+    "PlantSpec",
+    "Scenario",
+    "SimSpec",
+    "validate",
+]
+
+#: A number: under the models' strict mode a float field takes ints, never strings or bools.
+Number = float
+#: A per-joint pair ``[joint 1, joint 2]``.
+Pair = Annotated[list[float], Field(min_length=2, max_length=2)]
+
+_STRICT = ConfigDict(extra="forbid", strict=True, validate_default=True)
+
+
+# --------------------------------------------------------------------------- errors
+
+
+class _Invalid(ValueError):
+    """A problem found while building a section; ``path`` is relative to the section."""
+
+    def __init__(self, path: tuple[str | int, ...], detail: str, value: Any = None,
+                 has_value: bool = False) -> None:  # fmt: skip
+        super().__init__(detail)
+        self.path = path
+        self.detail = detail
+        self.value = value
+        self.has_value = has_value
+
+
+def show(value: Any) -> str:
+    """A value as it would be written in TOML (strings in double quotes)."""
+    try:
+        return _toml_value(value)
+    except (ScenarioError, TypeError, ValueError, RecursionError):
+        return repr(value)
+
+
+def join_path(path: tuple[str | int, ...] | list[str | int]) -> str:
+    """``("controller", "K", 0)`` -> ``"controller.K[0]"``."""
+    out = ""
+    for p in path:
+        if isinstance(p, int):
+            out += f"[{p}]"
+        else:
+            out += f".{p}" if out else str(p)
+    return out
+
+
+_NAME = re.compile(r"`([A-Za-z_][\w.]*(?:\[\d+\])*)`")
+_INDEX = re.compile(r"\[(\d+)\]")
+
+
+def _split(name: str) -> tuple[str | int, ...]:
+    """``"q_start[0]"`` -> ``("q_start", 0)``; ``"a.b"`` -> ``("a", "b")``."""
+    out: list[str | int] = []
+    for part in name.split("."):
+        base = _INDEX.split(part)
+        out.append(base[0])
+        out.extend(int(x) for x in base[1::2])
+    return tuple(out)
+
+
+def _lookup(data: Any, path: tuple[str | int, ...]) -> tuple[bool, Any]:
+    cur = data
+    for p in path:
+        if isinstance(p, int) and isinstance(cur, list) and -len(cur) <= p < len(cur):
+            cur = cur[p]
+        elif isinstance(p, str) and isinstance(cur, Mapping) and p in cur:
+            cur = cur[p]
+        else:
+            return False, None
+    return True, cur
+
+
+def rebase(exc: Exception, data: Any, prefix: tuple[str | int, ...] = ()) -> _Invalid:
+    """Turn a domain error (``"`K` must have 2 entries, got [24]"``) into an :class:`_Invalid`.
+
+    The first name in backticks that is a key of ``data`` (or already starts with the
+    section ``prefix``) becomes the path; a leading ``"`name` "`` and a trailing
+    ``", got ..."`` are dropped from the detail, since the message states the value itself.
+    """
+    msg = str(exc)
+    for m in _NAME.finditer(msg):
+        parts = _split(m.group(1))
+        if prefix and parts[: len(prefix)] == prefix:
+            rel = parts[len(prefix) :]
+        else:
+            rel = parts
+        found, value = _lookup(data, rel)
+        if not found:
+            continue
+        detail = msg
+        if m.start() == 0:
+            detail = msg[m.end() :].lstrip(" :")
+            detail = re.sub(r",? got [^;]*$", "", detail)
+        return _Invalid(rel, detail or msg, value, True)
+    return _Invalid((), msg)
+
+
+# --------------------------------------------------------------------------- sections
+
+_ARM_HELP = {
+    "m1": "mass of link 1 in kg, > 0",
+    "m2": "mass of link 2 in kg, > 0",
+    "l1": "length of link 1 in m, > 0",
+    "l2": "length of link 2 in m, > 0",
+    "lc1": "distance of the centre of mass of link 1 from joint 1 in m, in [0, l1] "
+    "(omit for the tip, the thesis model)",
+    "lc2": "distance of the centre of mass of link 2 from joint 2 in m, in [0, l2] "
+    "(omit for the tip)",
+    "I1": "inertia of link 1 about its centre of mass in kg m^2, >= 0",
+    "I2": "inertia of link 2 about its centre of mass in kg m^2, >= 0",
+    "payload": "point mass at the tip in kg, >= 0",
+    "b1": "viscous friction of joint 1 in N m s/rad, >= 0",
+    "b2": "viscous friction of joint 2 in N m s/rad, >= 0",
+    "fc1": "Coulomb friction of joint 1 in N m, >= 0",
+    "fc2": "Coulomb friction of joint 2 in N m, >= 0",
+    "g": "gravitational acceleration in m/s^2, > 0",
+}
+
+
+class _Section(BaseModel):
+    model_config = _STRICT
+
+
+class PlantSpec(_Section):
+    """An arm: the fields of :class:`~armlab.model.TwoLinkArm` (defaults: the thesis arm)."""
+
+    m1: Number = Field(0.7, description=_ARM_HELP["m1"])
+    m2: Number = Field(0.5, description=_ARM_HELP["m2"])
+    l1: Number = Field(1.0, description=_ARM_HELP["l1"])
+    l2: Number = Field(0.8, description=_ARM_HELP["l2"])
+    lc1: Number | None = Field(None, description=_ARM_HELP["lc1"])
+    lc2: Number | None = Field(None, description=_ARM_HELP["lc2"])
+    I1: Number = Field(0.0, description=_ARM_HELP["I1"])
+    I2: Number = Field(0.0, description=_ARM_HELP["I2"])
+    payload: Number = Field(0.0, description=_ARM_HELP["payload"])
+    b1: Number = Field(0.0, description=_ARM_HELP["b1"])
+    b2: Number = Field(0.0, description=_ARM_HELP["b2"])
+    fc1: Number = Field(0.0, description=_ARM_HELP["fc1"])
+    fc2: Number = Field(0.0, description=_ARM_HELP["fc2"])
+    g: Number = Field(9.8, description=_ARM_HELP["g"])
+
+    @model_validator(mode="after")
+    def _build(self) -> PlantSpec:
+        self.arm()
+        return self
+
+    def arm(self) -> TwoLinkArm:
+        """The :class:`~armlab.model.TwoLinkArm` of these fields."""
+        data = self.model_dump()
+        known = {f.name for f in dataclasses.fields(TwoLinkArm)}
+        try:
+            return TwoLinkArm(**{k: v for k, v in data.items() if k in known})
+        except (ArmlabError, ValueError, TypeError) as exc:
+            raise rebase(exc, data) from None
+
+
+class ControllerSpec(BaseModel):
+    """``type`` (a registered controller name) plus that controller's parameters.
+
+    The parameters are checked by the controller itself (unknown ones are rejected);
+    after validation the table holds every parameter, defaults included.
+    """
+
+    model_config = ConfigDict(extra="allow", strict=True, validate_default=True)
+
+    type: str = Field("smc", description="a registered controller name")
+
+    @model_validator(mode="after")
+    def _build(self) -> ControllerSpec:
+        ctrl = self.controller()
+        resolved = {k: _plain(v) for k, v in ctrl.to_dict().items() if k != "type"}
+        self.__pydantic_extra__ = {k: v for k, v in resolved.items() if v is not None}
+        return self
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The controller parameters (everything but ``type``)."""
+        return dict(self.__pydantic_extra__ or {})
+
+    def controller(self, nominal: TwoLinkArm | None = None):
+        """Build the controller with the ``nominal`` arm (default: the thesis arm)."""
+        from armlab.control import available, controller_class
+
+        try:
+            cls = controller_class(self.type)
+        except (ArmlabError, ValueError):
+            raise _Invalid(
+                ("type",), f"unknown controller; allowed: {', '.join(available())}",
+                self.type, True,
+            ) from None  # fmt: skip
+        params = self.params
+        try:
+            return cls.from_params(nominal, **params)
+        except (ArmlabError, ValueError, TypeError) as exc:
+            raise rebase(exc, params) from None
+
+
+def _plain(v: Any) -> Any:
+    """Plain Python values for TOML: tuples and arrays to lists, NumPy scalars to floats."""
+    import numpy as np
+
+    if isinstance(v, Mapping):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, tuple | list | np.ndarray):
+        return [_plain(x) for x in v]
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    return v
+
+
+def _check_term(value: Any, path: tuple[str | int, ...]) -> None:
+    """Check one disturbance term (number, expression or table) at ``path`` by building it.
+
+    ``path`` is the full key path (``("disturbance", "d1", ...)``), so are the paths of
+    the :class:`_Invalid` it raises.
+    """
+    from armlab.disturbance import term_from_dict
+
+    if isinstance(value, bool) or not isinstance(value, int | float | str | Mapping):
+        raise _Invalid(
+            path, "must be a number (N m), an expression string in t or a table with `kind`",
+            value, True,
+        )  # fmt: skip
+    if isinstance(value, Mapping) and value.get("kind") == "sum":
+        terms = value.get("terms", [])
+        if not isinstance(terms, list):
+            raise _Invalid((*path, "terms"), "must be a list of terms", terms, True)
+        for k, item in enumerate(terms):
+            _check_term(item, (*path, "terms", k))
+    try:
+        term_from_dict(_plain(value), join_path(path))
+    except (ArmlabError, ValueError, TypeError) as exc:
+        if isinstance(value, Mapping) and not isinstance(exc, ArmlabError):
+            # a value that is not a number (float() failed inside the term)
+            for key, v in value.items():
+                if key not in ("kind", "expr", "terms") and (
+                    isinstance(v, bool) or not isinstance(v, int | float)
+                ):
+                    raise _Invalid((*path, key), "must be a number", v, True) from None
+        inv = rebase(exc, value, path)
+        if not inv.has_value:
+            inv.value, inv.has_value = value, True
+        inv.path = (*path, *inv.path)
+        raise inv from None
+
+
+class DisturbanceSpec(_Section):
+    """External torques per joint: ``d1``, ``d2`` each a number (N m), an expression
+    string in ``t`` or a table with ``kind`` (see :mod:`armlab.disturbance`)."""
+
+    d1: Any = Field(0.0, description="disturbance of joint 1: number (N m), expression or table")
+    d2: Any = Field(0.0, description="disturbance of joint 2: number (N m), expression or table")
+
+    @field_validator("d1", "d2", mode="after")
+    @classmethod
+    def _term(cls, v: Any, info) -> Any:
+        try:
+            _check_term(v, ("disturbance", info.field_name))
+        except _Invalid as inv:
+            inv.path = inv.path[2:]  # pydantic's location already holds disturbance.dN
+            raise
+        return _plain(v)
+
+    def disturbance(self):
+        """The :class:`~armlab.disturbance.Disturbance`."""
+        from armlab.disturbance import Disturbance
+
+        return Disturbance.from_dict({"d1": self.d1, "d2": self.d2})
+
+
+class InitialSpec(_Section):
+    """Initial state."""
+
+    q: Pair = Field([0.0, 0.0], description="initial angles [q1, q2] in rad")
+    qd: Pair = Field([0.0, 0.0], description="initial rates [qd1, qd2] in rad/s")
+
+    @model_validator(mode="after")
+    def _finite(self) -> InitialSpec:
+        for name in ("q", "qd"):
+            v = getattr(self, name)
+            if not all(math.isfinite(x) for x in v):
+                raise _Invalid((name,), "entries must be finite", v, True)
+        return self
+
+
+class SimSpec(_Section):
+    """Time settings (:class:`~armlab.sim.SimConfig`)."""
+
+    t_final: Number = Field(20.0, description="duration in s, > 0")
+    dt: Number = Field(1e-4, description="plant RK4 step in s, > 0")
+    control_rate: Number = Field(
+        1e4, description="controller sampling rate in Hz; 1/control_rate a multiple of dt"
+    )
+    transient: Number = Field(
+        5.0, description="start in s of the window of the *_after metrics, in [0, t_final]"
+    )
+    hf_cutoff: Number = Field(
+        10.0, description="cut-off in Hz of the chattering metric hf_share, < control_rate/2"
+    )
+
+    @model_validator(mode="after")
+    def _build(self) -> SimSpec:
+        self.config()
+        return self
+
+    def config(self):
+        """The :class:`~armlab.sim.SimConfig`."""
+        from armlab.sim import SimConfig
+
+        data = self.model_dump()
+        try:
+            return SimConfig(**{k: float(v) for k, v in data.items()})
+        except (ArmlabError, ValueError, TypeError) as exc:
+            raise rebase(exc, data) from None
+
+
+# --------------------------------------------------------------------------- scenario
+
+
+class Scenario(BaseModel):
+    """One simulation case: plant, controller, reference, disturbance, times, seed.
+
+    Build one with :func:`armlab.scenarios.load_scenario` (file or built-in name) or
+    :meth:`from_dict`; every field has the thesis default (slow reference, table 6.2
+    controller, no disturbance, 20 s at 10 kHz).
+    """
+
+    model_config = _STRICT
+
+    name: str = Field("scenario", description="a short identifier")
+    description: str = Field("", description="free text")
+    seed: StrictInt = Field(0, ge=0, lt=2**64, description="seed of random disturbances, >= 0")
+    torque_limit: Pair | None = Field(
+        None, description="actuator limit per joint [N m, N m], > 0; omit for none"
+    )
+    plant: PlantSpec = Field(default_factory=PlantSpec, description="the simulated arm")
+    nominal: PlantSpec = Field(
+        default_factory=PlantSpec,
+        description="the controller's model of the arm (default: the thesis arm, also "
+        "when the plant changes)",
+    )
+    controller: ControllerSpec = Field(default_factory=ControllerSpec)
+    reference: dict[str, Any] = Field(
+        default_factory=lambda: {
+            "kind": "expression", "q1": "0.2 + 0.3*cos(t)", "q2": "0.2 - 0.4*sin(t)",
+        },  # fmt: skip
+        description="a table with `kind` (expression, setpoint, step, quintic, cartesian)",
+    )
+    disturbance: DisturbanceSpec = Field(default_factory=DisturbanceSpec)
+    initial: InitialSpec = Field(default_factory=InitialSpec)
+    sim: SimSpec = Field(default_factory=SimSpec)
+
+    #: Order of the top-level keys in :meth:`to_dict` / TOML output.
+    ORDER: ClassVar[tuple[str, ...]] = (
+        "name", "description", "seed", "torque_limit", "plant", "nominal", "controller",
+        "reference", "disturbance", "initial", "sim",
+    )  # fmt: skip
+
+    @field_validator("torque_limit", mode="after")
+    @classmethod
+    def _limit(cls, v: list[float] | None) -> list[float] | None:
+        if v is not None and not all(x > 0 for x in v):
+            raise _Invalid((), "entries must be > 0 (N m); omit the key for no limit", v, True)
+        return v
+
+    @model_validator(mode="after")
+    def _build(self) -> Scenario:
+        try:
+            self.controller.controller(self.nominal.arm())
+        except _Invalid as inv:
+            inv.path = ("controller", *inv.path)
+            raise
+        self.to_reference()
+        return self
+
+    # ---------------------------------------------------------------- building
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], source: str = "scenario") -> Scenario:
+        """Validate ``data``; problems raise ScenarioError prefixed with ``source``."""
+        return validate(data, source)
+
+    def to_reference(self):
+        """The :class:`~armlab.trajectory.Reference` (kinematics of the plant arm)."""
+        from armlab.trajectory import reference_from_dict
+
+        # only the Cartesian kind takes the arm (its inverse kinematics)
+        arm = self.plant.arm() if self.reference.get("kind") == "cartesian" else None
+        try:
+            return reference_from_dict(self.reference, arm=arm)
+        except (ArmlabError, ValueError, TypeError) as exc:
+            inv = rebase(exc, self.reference)
+            inv.path = ("reference", *inv.path)
+            raise inv from None
+
+    def to_run(self):
+        """The :class:`~armlab.sim.Run` of this scenario."""
+        from armlab.sim import Run
+
+        tl = self.torque_limit
+        return Run(
+            plant=self.plant.arm(),
+            controller=self.controller.controller(self.nominal.arm()),
+            reference=self.to_reference(),
+            disturbance=self.disturbance.disturbance(),
+            q0=tuple(self.initial.q),
+            qd0=tuple(self.initial.qd),
+            seed=int(self.seed),
+            torque_limit=(math.inf, math.inf) if tl is None else tuple(tl),
+        )
+
+    def sim_config(self):
+        """The :class:`~armlab.sim.SimConfig` of this scenario."""
+        return self.sim.config()
+
+    def simulate(self, **kw: Any):
+        """Run the scenario with :func:`armlab.sim.simulate`.
+
+        Keyword arguments go to :func:`~armlab.sim.simulate` (e.g. ``warn=False`` or a
+        different ``config``); ``info`` is merged with ``{"scenario": name}``.
+        """
+        from armlab.sim import simulate
+
+        run = self.to_run()
+        info = {"scenario": self.name, **(kw.pop("info", None) or {})}
+        config = kw.pop("config", None) or self.sim_config()
+        return simulate(
+            run.plant, run.controller, run.reference, run.disturbance,
+            q0=run.q0, qd0=run.qd0, seed=run.seed, torque_limit=run.torque_limit,
+            config=config, info=info, **kw,
+        )  # fmt: skip
+
+    # ---------------------------------------------------------------- output
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested dictionary (no ``None`` values), in :data:`ORDER`."""
+        data = _drop_none(self.model_dump(mode="python"))
+        return {k: data[k] for k in self.ORDER if k in data}
+
+    def to_toml(self, comments: bool = True) -> str:
+        """The scenario as TOML text that :func:`~armlab.scenarios.load_scenario` reads back.
+
+        With ``comments``, each key of a fixed section carries its unit and range.
+        """
+        head = [f"# armlab scenario `{self.name}`"]
+        for line in self.description.splitlines():
+            head.append(f"# {line}".rstrip())
+        head.append("# format: docs/scenarios.md (units: rad, rad/s, s, N m, kg, m)")
+        return "\n".join(head) + "\n\n" + dumps_toml(self.to_dict(), comments=comments)
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
+        """A copy with values changed at dotted key paths, validated again.
+
+        ``{"plant.m1": 1.2, "controller.K": [20, 15], "disturbance.d1.amplitude": 5,
+        "initial.q[0]": 0.1, "seed": 3}``.  Setting ``controller.type`` to another
+        controller starts its parameter table afresh.  A bad path or value raises
+        :class:`~armlab.errors.ScenarioError` naming it.
+        """
+        data = self.to_dict()
+        overrides = dict(overrides)
+        new_type = overrides.get("controller.type")
+        if new_type is not None and new_type != self.controller.type:
+            data["controller"] = {"type": new_type}
+        for key, value in overrides.items():
+            _set_path(data, key, _plain(value), self.name)
+        return validate(data, self.name)
+
+
+_BARE = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _toml_key(k: str) -> str:
+    return k if _BARE.fullmatch(k) else json.dumps(k)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, Mapping):
+        inner = ", ".join(f"{_toml_key(str(k))} = {_toml_value(x)}" for k, x in v.items())
+        return "{ " + inner + " }" if inner else "{}"
+    raise ScenarioError(f"cannot write {v!r} ({type(v).__name__}) to TOML")
+
+
+def dumps_toml(data: Mapping[str, Any], comments: bool = False) -> str:
+    """TOML text of a scenario dictionary: top-level tables as ``[sections]``, deeper
+    tables inline (``d1 = { kind = "uniform", ... }``), arrays on one line."""
+    lines: list[str] = []
+    for k, v in data.items():
+        if not isinstance(v, Mapping):
+            lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
+    for k, v in data.items():
+        if not isinstance(v, Mapping):
+            continue
+        lines.append("")
+        lines.append(f"[{_toml_key(k)}]")
+        model = _model_at((k,)) if comments else None
+        for kk, vv in v.items():
+            line = f"{_toml_key(str(kk))} = {_toml_value(vv)}"
+            f = model.model_fields.get(kk) if model is not None else None
+            if f is not None and f.description and k != "disturbance":
+                line = f"{line:<28}  # {f.description}"
+            lines.append(line)
+    return "\n".join(lines) + "\n"
+
+
+def _drop_none(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _drop_none(x) for k, x in v.items() if x is not None}
+    if isinstance(v, list):
+        return [_drop_none(x) for x in v]
+    return v
+
+
+def _set_path(data: dict[str, Any], key: str, value: Any, source: str) -> None:
+    if not isinstance(key, str) or not key or key.startswith(".") or ".." in key:
+        raise ScenarioError(f"{source}: override key {key!r} is not a dotted key path")
+    parts: list[str | int] = []
+    for seg in key.split("."):
+        if re.fullmatch(r"\d+", seg):
+            parts.append(int(seg))
+            continue
+        m = re.fullmatch(r"([A-Za-z_]\w*)((?:\[\d+\])*)", seg)
+        if not m:
+            raise ScenarioError(f"{source}: override key {key!r}: bad segment {seg!r}")
+        parts.append(m.group(1))
+        parts.extend(int(x) for x in _INDEX.findall(m.group(2)))
+    cur: Any = data
+    for k, p in enumerate(parts):
+        last = k == len(parts) - 1
+        where = join_path(parts[: k + 1])
+        if isinstance(p, int):
+            if not isinstance(cur, list) or not -len(cur) <= p < len(cur):
+                raise ScenarioError(
+                    f"{source}: `{where}`: cannot set {key!r}: `{join_path(parts[:k])}` is "
+                    f"{show(cur)}, which has no entry {p}"
+                )
+        elif not isinstance(cur, dict):
+            raise ScenarioError(
+                f"{source}: `{where}`: cannot set {key!r}: `{join_path(parts[:k])}` is "
+                f"{show(cur)}, not a table"
+            )
+        if last:
+            cur[p] = value
+        elif isinstance(p, str) and p not in cur:
+            cur[p] = {}
+            cur = cur[p]
+        else:
+            cur = cur[p]
+
+
+# --------------------------------------------------------------------------- messages
+
+
+def _model_at(path: tuple) -> type[BaseModel] | None:
+    model: Any = Scenario
+    for p in path:
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            return None
+        f = model.model_fields.get(p) if isinstance(p, str) else None
+        if f is None:
+            return None
+        ann = f.annotation
+        model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+    return model
+
+
+def _allowed(loc: tuple) -> str:
+    if not loc:
+        return ""
+    parent = _model_at(loc[:-1])
+    if parent is None:
+        return ""
+    f = parent.model_fields.get(loc[-1]) if isinstance(loc[-1], str) else None
+    if f is None:
+        return ""
+    return f.description or ""
+
+
+_TYPE_WORDS = {
+    "float_type": "a number", "int_type": "an integer", "string_type": "a string",
+    "list_type": "a list", "dict_type": "a table", "model_type": "a table",
+    "model_attributes_type": "a table", "bool_type": "true or false",
+    "int_from_float": "an integer", "finite_number": "a finite number",
+}  # fmt: skip
+
+
+def _one_message(err: dict[str, Any]) -> str:
+    loc = tuple(x for x in err["loc"] if not (isinstance(x, str) and "[" in x))
+    typ = err["type"]
+    ctx = err.get("ctx") or {}
+    exc = ctx.get("error")
+    if isinstance(exc, _Invalid):
+        path = join_path((*loc, *exc.path))
+        value = f"value {show(exc.value)} is invalid: " if exc.has_value else ""
+        return f"`{path}`: {value}{exc.detail}" if path else f"{value}{exc.detail}"
+    path = join_path(loc)
+    value = err.get("input")
+    if typ == "extra_forbidden":
+        parent = _model_at(loc[:-1])
+        names = ", ".join(parent.model_fields) if parent is not None else ""
+        return f"`{path}`: unknown key (value {show(value)}); allowed keys: {names}"
+    if typ == "missing":
+        return f"`{path}`: required key is missing"
+    if typ in ("too_short", "too_long"):
+        n = ctx.get("min_length") if typ == "too_short" else ctx.get("max_length")
+        what = "must have 2 entries (joint 1, joint 2)" if n == 2 else err["msg"].lower()
+        return f"`{path}`: value {show(value)} is invalid: {what}"
+    allowed = _allowed(loc)
+    if typ in _TYPE_WORDS:
+        expected = _TYPE_WORDS[typ]
+        tail = f"; allowed: {allowed}" if allowed else ""
+        return f"`{path}`: value {show(value)} is invalid: expected {expected}{tail}"
+    if exc is not None:
+        return f"`{path}`: value {show(value)} is invalid: {exc}"
+    tail = f"; allowed: {allowed}" if allowed else ""
+    msg = err["msg"][:1].lower() + err["msg"][1:]
+    return f"`{path}`: value {show(value)} is invalid: {msg}{tail}"
+
+
+def format_validation_error(error: ValidationError, source: str) -> str:
+    """One line: the first problem of ``error``, prefixed with ``source``."""
+    errs = error.errors(include_url=False)
+    # a union member mismatch repeats one location per member; keep one per location
+    seen: dict[tuple, dict[str, Any]] = {}
+    for e in errs:
+        key = tuple(x for x in e["loc"] if not (isinstance(x, str) and "[" in x))
+        seen.setdefault(key, e)
+    first = next(iter(seen.values()))
+    more = len(seen) - 1
+    tail = f" (and {more} more problem{'s' if more > 1 else ''})" if more else ""
+    return f"{source}: {_one_message(first)}{tail}"
+
+
+def validate(data: Mapping[str, Any], source: str = "scenario") -> Scenario:
+    """Validate a plain dictionary (e.g. parsed TOML) into a :class:`Scenario`.
+
+    Raises
+    ------
+    ScenarioError
+        One line: ``"<source>: `<key path>`: value <v> is invalid: <what is allowed>"``.
+    """
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"{source}: a scenario must be a table, got {show(data)}")
+    try:
+        return Scenario.model_validate(dict(data))
+    except ValidationError as exc:
+        raise ScenarioError(format_validation_error(exc, source)) from None
+    except _Invalid as inv:  # pragma: no cover - raised outside pydantic's validators
+        raise ScenarioError(f"{source}: `{join_path(inv.path)}`: {inv.detail}") from None

@@ -1,0 +1,185 @@
+"""The compiled loop against the plain-Python oracle, and the engine's guarantees."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from armlab.control import make_controller
+from armlab.disturbance import (
+    THESIS_SET_1,
+    THESIS_SET_3,
+    Constant,
+    Disturbance,
+    Expression,
+    Gaussian,
+    Sine,
+    Step,
+    Sum,
+    UniformHeld,
+    evaluate_term,
+)
+from armlab.errors import ParameterError, SamplingWarning, SimulationError
+from armlab.model import TwoLinkArm
+from armlab.sim import Run, SimConfig, simulate, simulate_batch
+from armlab.trajectory import THESIS_FAST, THESIS_SLOW
+
+from .oracle import simulate_oracle
+
+SHORT = SimConfig(t_final=0.5, dt=1e-4, control_rate=1e4, transient=0.2)
+
+
+@pytest.mark.parametrize("switch", ["sign", "sat", "tanh"])
+@pytest.mark.parametrize("n_sub", [1, 5])
+def test_compiled_loop_matches_plain_python_oracle(switch, n_sub):
+    plant = TwoLinkArm(m1=1.2)
+    nominal = TwoLinkArm()
+    K, lam, phi = np.array([24.0, 19.0]), np.array([4.0, 4.0]), np.array([0.1, 0.1])
+    ctrl = make_controller("smc", nominal=nominal, K=K, lam=lam, phi=phi, switch=switch)
+    cfg = SimConfig(t_final=0.3, dt=1e-4, control_rate=1e4 / n_sub, transient=0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SamplingWarning)
+        res = simulate(plant, ctrl, THESIS_FAST, THESIS_SET_1, q0=(0.35, -0.35), config=cfg)
+
+    def dist(t):
+        return np.array([8 * math.sin(t), 8.0])
+
+    t, q, tau = simulate_oracle(plant, nominal, THESIS_FAST, dist, q0=(0.35, -0.35),
+                                t_final=0.3, h=1e-4, n_sub=n_sub, K=K, lam=lam, phi=phi,
+                                switch=switch)  # fmt: skip
+    np.testing.assert_allclose(res.t, t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(res.q, q, rtol=0, atol=1e-10)
+    # sign() flips on rounding-level differences of s; compare torque away from s = 0
+    ok = np.abs(res.s) > 1e-6 if switch == "sign" else np.ones_like(res.s, bool)
+    np.testing.assert_allclose(res.tau[ok], tau[ok], rtol=0, atol=1e-7)
+
+
+def test_loop_metrics_equal_metrics_module():
+    res = simulate(TwoLinkArm(), make_controller("smc"), THESIS_SLOW, THESIS_SET_3,
+                   config=SimConfig(t_final=2.0, transient=1.0))  # fmt: skip
+    again = res.summary(transient=1.0)
+    for name, v in res.metrics.items():
+        np.testing.assert_allclose(v, again[name], rtol=1e-9, atol=1e-12, err_msg=name)
+
+
+def test_batch_members_equal_single_runs():
+    base = Run(controller=make_controller("smc"), reference=THESIS_SLOW,
+               disturbance=THESIS_SET_3)  # fmt: skip
+    runs = [
+        dataclasses.replace(base, plant=TwoLinkArm(m1=0.7 + 0.1 * k), seed=k) for k in range(5)
+    ]
+    runs.append(dataclasses.replace(base, reference=THESIS_FAST, q0=(0.3, -0.3)))
+    batch = simulate_batch(runs, SHORT, record_stride=1)
+    for k, r in enumerate(runs):
+        one = simulate(r.plant, r.controller, r.reference, r.disturbance, q0=r.q0,
+                       seed=r.seed, config=SHORT)  # fmt: skip
+        np.testing.assert_allclose(batch.trajectories[0:2, :, k].T, one.q, rtol=0, atol=1e-12)
+        for name in one.metrics:
+            np.testing.assert_allclose(batch.metrics[name][k], one.metrics[name], rtol=0,
+                                       atol=1e-12)  # fmt: skip
+
+
+def test_equal_inputs_and_seed_are_bit_identical_and_seed_matters():
+    args = (TwoLinkArm(), make_controller("smc"), THESIS_SLOW, THESIS_SET_3)
+    a = simulate(*args, seed=7, config=SHORT)
+    b = simulate(*args, seed=7, config=SHORT)
+    c = simulate(*args, seed=8, config=SHORT)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.tau, b.tau)
+    assert not np.array_equal(a.disturbance, c.disturbance)
+
+
+def test_random_disturbance_repeats_from_seed_and_matches_numpy_reference():
+    dist = Disturbance(UniformHeld(-10, 10, 0.05), Sum((Gaussian(1.0, 2.0, 0.02), Sine(3, 5))))
+    res = simulate(TwoLinkArm(), make_controller("smc"), THESIS_SLOW, dist, seed=123,
+                   config=SHORT)  # fmt: skip
+    d1 = evaluate_term(dist.d1, res.t, seed=123, joint=0)
+    d2 = evaluate_term(dist.d2, res.t, seed=123, joint=1)
+    np.testing.assert_allclose(res.disturbance[:, 0], d1, atol=1e-12)
+    np.testing.assert_allclose(res.disturbance[:, 1], d2, atol=1e-12)
+    # held for 0.05 s: 10 distinct values over 0.5 s, all inside (-10, 10)
+    assert len(np.unique(res.disturbance[:-1, 0])) == 10
+    assert np.all(np.abs(res.disturbance[:, 0]) < 10)
+
+
+def test_deterministic_disturbances_are_applied_exactly():
+    dist = Disturbance(Sum((Constant(2.0), Step(0.25, 3.0))), Expression("-10*sin(2*t)"))
+    res = simulate(TwoLinkArm(), make_controller("smc"), THESIS_SLOW, dist, config=SHORT)
+    expect1 = 2.0 + 3.0 * (res.t >= 0.25)
+    np.testing.assert_allclose(res.disturbance[:, 0], expect1, atol=1e-12)
+    np.testing.assert_allclose(res.disturbance[:, 1], -10 * np.sin(2 * res.t), atol=1e-12)
+
+
+def test_torque_limit_is_respected():
+    res = simulate(TwoLinkArm(), make_controller("smc"), THESIS_FAST, q0=(0.35, -0.35),
+                   torque_limit=(15.0, 5.0), config=SHORT)  # fmt: skip
+    assert np.abs(res.tau[:, 0]).max() <= 15.0 + 1e-12
+    assert np.abs(res.tau[:, 1]).max() <= 5.0 + 1e-12
+    assert np.isclose(np.abs(res.tau[:, 0]).max(), 15.0)
+
+
+def test_divergence_raises_with_time_and_state_and_batch_goes_on():
+    wild = make_controller("computed_torque", Kp=(1e6, 1e6), Kd=(1e5, 1e5))
+    cfg = SimConfig(t_final=0.5, dt=1e-3, control_rate=1e3, transient=0.0)
+    with pytest.raises(SimulationError, match=r"diverged at t = [0-9.e-]+ s .*q = \["):
+        simulate(TwoLinkArm(), wild, THESIS_SLOW, config=cfg, warn=False)
+    good = make_controller("computed_torque")
+    runs = [Run(controller=wild, reference=THESIS_SLOW), Run(controller=good, reference=THESIS_SLOW)]
+    out = simulate_batch(runs, cfg, warn=False)
+    assert out.status.tolist()[0] != 0 and out.status[1] == 0
+    assert np.isfinite(out.fail_time[0]) and np.isnan(out.metrics["rms_error"][0]).all()
+    assert np.isfinite(out.metrics["rms_error"][1]).all()
+
+
+def test_sampling_warning_at_1khz_not_at_10khz():
+    smc = make_controller("smc")
+    with pytest.warns(SamplingWarning, match="too long for the gains"):
+        simulate(TwoLinkArm(), smc, THESIS_SLOW,
+                 config=SimConfig(t_final=0.1, control_rate=1e3, transient=0.0))  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SamplingWarning)
+        simulate(TwoLinkArm(), smc, THESIS_SLOW, config=SimConfig(t_final=0.1, transient=0.0))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"dt": -1.0}, "`dt` must be a finite number > 0"),
+        ({"control_rate": 3e3}, "`control_rate` 3000 Hz: the control period must be a whole"),
+        ({"t_final": 10.00005}, "`t_final` 10.00005 s must be a whole number"),
+        ({"transient": 30.0}, "`transient` must be in"),
+    ],
+)
+def test_bad_config_names_the_field(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        SimConfig(**kwargs)
+
+
+def test_bad_controller_and_disturbance_parameters_name_the_field():
+    with pytest.raises(ParameterError, match="`K` entries must be > 0"):
+        make_controller("smc", K=(-1, 2))
+    with pytest.raises(ParameterError, match="`switch` must be one of sign, sat, tanh"):
+        make_controller("smc", switch="sgn")
+    with pytest.raises(ParameterError, match="unknown controller `nope`"):
+        make_controller("nope")
+    with pytest.raises(ParameterError, match="`hold` must be > 0"):
+        UniformHeld(-1, 1, 0.0)
+
+
+def test_results_are_frozen_and_export(tmp_path):
+    res = simulate(TwoLinkArm(), make_controller("smc"), THESIS_SLOW, config=SHORT)
+    with pytest.raises(ValueError):
+        res.q[0, 0] = 1.0
+    df = res.to_pandas()
+    for col in ("t", "q1", "q2", "qd1", "qd2", "q1_ref", "q2_ref", "tau1", "tau2", "d1", "d2",
+                "s1", "s2"):  # fmt: skip
+        assert col in df.columns
+    res.to_csv(tmp_path / "a.csv")
+    res.to_parquet(tmp_path / "a.parquet")
+    import pandas as pd
+
+    back = pd.read_parquet(tmp_path / "a.parquet")
+    np.testing.assert_array_equal(back["q1"].to_numpy(), res.q[:, 0])
