@@ -79,7 +79,7 @@ class SimConfig:
         n = self.t_final * self.control_rate
         if abs(n - round(n)) > 1e-6 * max(1.0, n):
             raise ParameterError(
-                f"`t_final` {self.t_final:g} s must be a whole number of control periods "
+                f"`t_final` {self.t_final!r} s must be a whole number of control periods "
                 f"({1 / self.control_rate:g} s)"
             )
         if self.hf_cutoff >= 0.5 * self.control_rate:
