@@ -14,6 +14,7 @@ number, so which worker ran it, and how often, does not matter.
 from __future__ import annotations
 
 import pickle
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -34,16 +35,15 @@ def chunk_task(payload: bytes, digest: str, chunk: int):
     return run_chunk(plan, chunk, threads=1)
 
 
-def _worker_setup() -> None:  # runs in every worker process
-    import os
-
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-    try:
-        import numba
-
-        numba.set_num_threads(1)
-    except Exception:  # noqa: BLE001 - numba not yet initialised: the env var holds
-        pass
+def _local_cluster(LocalCluster, workers: int | None):
+    return LocalCluster(
+        n_workers=int(workers or 1),
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+    )
 
 
 def run_dask(
@@ -69,27 +69,30 @@ def run_dask(
 
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(
-            n_workers=int(workers or 1),
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
-        )
-        client = Client(cluster)
+        with warnings.catch_warnings():
+            # the nannies' HTTP servers pick another port when 8787 is taken: harmless
+            warnings.filterwarnings("ignore", message="Port .* is already in use")
+            cluster = _local_cluster(LocalCluster, workers)
+        try:
+            client = Client(cluster)
+        except BaseException:
+            cluster.close()
+            raise
     else:
-        client = Client(scheduler)
+        client = Client(scheduler, timeout="30s")
     try:
-        client.run(_worker_setup)
         payload = pickle.dumps(plan, protocol=pickle.HIGHEST_PROTOCOL)
         futures = {}
         for c in chunks:
             f = client.submit(
-                chunk_task, payload, plan.digest, c,
+                chunk_task,
+                payload,
+                plan.digest,
+                c,
                 key=f"armlab-sweep-{plan.digest[:12]}-chunk-{c:05d}",
-                pure=False, retries=2,
-            )  # fmt: skip
+                pure=False,
+                retries=2,
+            )
             futures[f.key] = (c, f)
         for fut in as_completed([f for _, f in futures.values()]):
             c, _ = futures[fut.key]

@@ -22,6 +22,7 @@ import math
 import re
 import tomllib
 from collections.abc import Mapping, Sequence
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
@@ -43,9 +44,18 @@ __all__ = [
 
 #: Metric names of the compiled loop (kept in step with ``armlab.sim.engine.METRICS``).
 METRIC_NAMES = (
-    "rms_error", "max_error", "rms_error_after", "max_error_after", "iae", "itae",
-    "control_energy", "peak_torque", "torque_variation", "hf_share", "reaching_time",
-)  # fmt: skip
+    "rms_error",
+    "max_error",
+    "rms_error_after",
+    "max_error_after",
+    "iae",
+    "itae",
+    "control_energy",
+    "peak_torque",
+    "torque_variation",
+    "hf_share",
+    "reaching_time",
+)
 
 #: Column names of the result table that are not inputs.
 RESERVED_COLUMNS = frozenset(
@@ -59,7 +69,7 @@ DISTRIBUTIONS = ("uniform", "normal", "log-uniform", "integers")
 #: controller class and one set of time settings.
 _FIXED_PREFIXES = ("sim", "controller.type")
 
-_PATH_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*$")
+_PATH_RE = re.compile(r"^[A-Za-z_]\w*(\[\d+\])*(\.\w+(\[\d+\])*)*$")
 
 
 class _Model(BaseModel):
@@ -69,7 +79,8 @@ class _Model(BaseModel):
 def _check_path(p: str) -> str:
     if not isinstance(p, str) or not _PATH_RE.match(p):
         raise ValueError(
-            f"key path {p!r} must be dotted names into the scenario, e.g. 'plant.m1'"
+            f"key path {p!r} must be dotted names into the scenario, e.g. 'plant.m1' or "
+            "'initial.q[0]'"
         )
     for fixed in _FIXED_PREFIXES:
         if p == fixed or p.startswith(fixed + ".") or fixed.startswith(p + "."):
@@ -140,9 +151,10 @@ class Varied(_Model):
 
 
 def _scaled(value: Any, c: float) -> Any:
+    # ``+ 0.0`` turns -0.0 (e.g. -1 * 0) into 0.0
     if _is_number(value):
-        return float(value) * c
-    return [float(x) * c for x in value]
+        return float(value) * c + 0.0
+    return [float(x) * c + 0.0 for x in value]
 
 
 class GridAxis(Varied):
@@ -169,7 +181,9 @@ class GridAxis(Varied):
         if self.range is not None:
             r = self.range
             if len(r) not in (2, 3) or (len(r) == 3 and r[2] == 0):
-                raise ValueError(f"`range` must be [start, stop] or [start, stop, step != 0], got {r}")
+                raise ValueError(
+                    f"`range` must be [start, stop] or [start, stop, step != 0], got {r}"
+                )
             if len(range(*r)) == 0:
                 raise ValueError(f"`range` {r} is empty")
         if self.values is not None and len(self.values) == 0:
@@ -181,6 +195,10 @@ class GridAxis(Varied):
 
     def axis_values(self) -> list[Any]:
         """The axis' values as plain Python objects (ints stay ints, floats floats)."""
+        return self._values
+
+    @cached_property
+    def _values(self) -> list[Any]:
         if self.linspace is not None:
             a, b, n = self.linspace
             return [float(x) for x in np.linspace(a, b, int(n))]
@@ -225,8 +243,11 @@ class RandomVar(Varied):
                 raise ValueError(f"`{k}` does not apply to distribution {self.distribution!r}")
             if k in need and getattr(self, k) is None:
                 raise ValueError(f"distribution {self.distribution!r} needs `{k}`")
-        arrs = {k: np.atleast_1d(np.asarray(getattr(self, k), float))
-                for k in allowed if getattr(self, k) is not None}  # fmt: skip
+        arrs = {
+            k: np.atleast_1d(np.asarray(getattr(self, k), float))
+            for k in allowed
+            if getattr(self, k) is not None
+        }
         sizes = {a.size for a in arrs.values()}
         if len(sizes) > 1:
             raise ValueError(f"parameters must have the same length, got {sorted(sizes)}")
@@ -285,14 +306,19 @@ class SummaryOptions(_Model):
     """What the summary shows (all optional)."""
 
     metric: str | None = Field(
-        None, description="metric ranking the worst runs and coloring the map (default: "
-        "the first [success] metric, else max_error_after); max over joints unless _1/_2"
+        None,
+        description="metric ranking the worst runs and coloring the map (default: "
+        "the first [success] metric, else max_error_after); max over joints unless _1/_2",
     )
     map: list[str] | None = Field(None, description="two input columns for the robustness map")
     aggregate: Literal["max", "mean", "median", "min"] = "max"
     histograms: list[str] = Field(
-        default_factory=lambda: ["max_error_after", "rms_error_after", "peak_torque",
-                                 "torque_variation"]  # fmt: skip
+        default_factory=lambda: [
+            "max_error_after",
+            "rms_error_after",
+            "peak_torque",
+            "torque_variation",
+        ]
     )
     worst: int = Field(5, ge=0, le=1000, description="worst runs written to worst/")
 
@@ -324,8 +350,9 @@ class Study(_Model):
 
     name: str | None = None
     description: str = ""
-    base: str = Field(description="built-in scenario name, or a scenario file path "
-                      "(relative to the study file)")  # fmt: skip
+    base: str = Field(
+        description="built-in scenario name, or a scenario file path (relative to the study file)"
+    )
     root_seed: int = Field(0, ge=0, lt=2**63)
     n_samples: int = Field(1, ge=1, description="random draws per grid point")
     chunk_size: int = Field(64, ge=1, le=1_000_000, description="runs per chunk")
@@ -379,7 +406,7 @@ class Study(_Model):
             (f"random[{k}]", r) for k, r in enumerate(self.random)
         ]
 
-    @property
+    @cached_property
     def grid_shape(self) -> tuple[int, ...]:
         return tuple(len(g) for g in self.grid)
 
@@ -398,7 +425,10 @@ class Study(_Model):
         return start, min(start + self.chunk_size, self.n_runs)
 
     def realise(self, index: int) -> tuple[dict[str, Any], dict[str, Any]]:
-        """Inputs of run ``index``: ``(values by entry column, scenario overrides by path)``.
+        """Inputs of run ``index``: ``(values by column, scenario overrides by path)``.
+
+        ``values`` holds each entry's value under its column (name or path) and the value
+        each of its paths received (after ``scale``).
 
         Grid values first (axis by axis), then random draws from
         ``default_rng([root_seed, index])`` in the order of ``[[random]]``.
@@ -409,16 +439,22 @@ class Study(_Model):
         values: dict[str, Any] = {}
         overrides: dict[str, Any] = {}
         if self.grid:
-            for axis, k in zip(self.grid, np.unravel_index(g, self.grid_shape), strict=True):
-                v = axis.axis_values()[int(k)]
+            ks = []
+            for n in reversed(self.grid_shape):  # C order: the last axis varies fastest
+                g, k = divmod(g, n)
+                ks.append(k)
+            for axis, k in zip(self.grid, reversed(ks), strict=True):
+                v = axis.axis_values()[k]
                 values[axis.column] = v
                 overrides.update(axis.assign(v))
+                values.update({p: x for p, x in axis.assign(v).items() if p not in values})
         if self.random:
             rng = np.random.default_rng([self.root_seed, index])
             for var in self.random:
                 v = var.draw(rng)
                 values[var.column] = v
                 overrides.update(var.assign(v))
+                values.update({p: x for p, x in var.assign(v).items() if p not in values})
         return values, overrides
 
     def validation_indices(self) -> list[int]:
@@ -437,8 +473,15 @@ class Study(_Model):
         return self.model_dump(mode="json")
 
     def digest(self, extra: Any = None) -> str:
-        """SHA-256 of the canonical study (and ``extra``, e.g. the base scenario)."""
-        text = json.dumps([self.canonical(), extra], sort_keys=True, default=repr)
+        """SHA-256 of what decides the rows (and ``extra``, e.g. the base scenario).
+
+        ``name``, ``description`` and ``[summary]`` do not change a row, so they are left
+        out: a sweep may be resumed after editing them.
+        """
+        data = {
+            k: v for k, v in self.canonical().items() if k not in ("name", "description", "summary")
+        }
+        text = json.dumps([data, extra], sort_keys=True, default=repr)
         return hashlib.sha256(text.encode()).hexdigest()
 
 

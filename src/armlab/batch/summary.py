@@ -56,8 +56,7 @@ def metric_values(df, name: str) -> np.ndarray:
         return df[name].to_numpy(dtype=float)
     a = df[f"{name}_1"].to_numpy(dtype=float)
     b = df[f"{name}_2"].to_numpy(dtype=float)
-    with np.errstate(invalid="ignore"):
-        return np.fmax(a, b) if False else np.maximum(a, b)
+    return np.maximum(a, b)
 
 
 def _criterion(study) -> str:
@@ -91,16 +90,23 @@ def _stats(v: np.ndarray) -> dict[str, float | int]:
 
 
 def _inputs(plan) -> list[tuple[str, bool]]:
-    """Numeric scalar input columns ``(name, is_grid)`` in study order."""
-    grid_cols = set()
-    for g in plan.study.grid:
-        grid_cols.add(g.column)
-        grid_cols.update(g.paths)
+    """Numeric scalar entry columns ``(name, is_grid)`` in study order (not derived paths)."""
+    kinds = {col.name: col.kind for col, _ in plan.columns}
     out = []
-    for col, _ in plan.columns:
-        if col.kind in ("int", "float"):
-            out.append((col.name, col.name in grid_cols))
+    for where, entry in plan.study.entries():
+        if kinds.get(entry.column) in ("int", "float"):
+            out.append((entry.column, where.startswith("grid")))
     return out
+
+
+def _norm(v: np.ndarray):
+    """A log colour scale when positive values span more than two decades, else linear."""
+    from matplotlib.colors import LogNorm
+
+    f = v[np.isfinite(v)]
+    if f.size and f.min() > 0 and f.max() / f.min() > 100:
+        return LogNorm(f.min(), f.max())
+    return None
 
 
 def write_summary(plan, table, out: Path, *, throughput: dict[str, Any] | None = None) -> dict:
@@ -114,8 +120,9 @@ def write_summary(plan, table, out: Path, *, throughput: dict[str, Any] | None =
     status = df["status"].to_numpy()
     from armlab.batch.sweep import STATUS_TEXT
 
-    by_status = {STATUS_TEXT.get(int(s), str(s)): int((status == s).sum())
-                 for s in np.unique(status)}  # fmt: skip
+    by_status = {
+        STATUS_TEXT.get(int(s), str(s)): int((status == s).sum()) for s in np.unique(status)
+    }
     rank = _rank_metric(study)
     rank_v = metric_values(df, rank)
     metrics = {}
@@ -146,7 +153,7 @@ def write_summary(plan, table, out: Path, *, throughput: dict[str, Any] | None =
         "figures": figures,
         "throughput": throughput or {},
     }
-    text = json.dumps(summary, indent=2, allow_nan=False, default=_json_default)
+    text = json.dumps(_clean_tree(summary), indent=2, allow_nan=False, default=_json_default)
     (out / "summary.json").write_text(text + "\n", encoding="utf-8")
     (out / "summary.md").write_text(_markdown(summary, plan), encoding="utf-8")
     return json.loads(text)
@@ -158,6 +165,14 @@ def _json_default(x: Any) -> Any:
     if isinstance(x, np.floating):
         return float(x) if np.isfinite(x) else None
     raise TypeError(repr(x))
+
+
+def _clean_tree(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {str(k): _clean_tree(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_clean_tree(x) for x in v]
+    return _clean(v)
 
 
 def _clean(v: Any) -> Any:
@@ -254,37 +269,46 @@ def _robustness_map(plan, df, rank, rank_v, inputs, status, path, Figure) -> boo
         ax.plot(x[status == 0], v[status == 0], "o", ms=3, alpha=0.6)
         bad = status != 0
         if bad.any():
-            ax.plot(x[bad], np.full(bad.sum(), np.nanmax(v) if np.isfinite(v).any() else 1),
-                    "rx", label="failed")  # fmt: skip
+            ax.plot(
+                x[bad],
+                np.full(bad.sum(), np.nanmax(v) if np.isfinite(v).any() else 1),
+                "rx",
+                label="failed",
+            )
             ax.legend()
         ax.set_xlabel(axes[0])
         ax.set_ylabel(rank)
         ax.set_title(rank)
-    elif all(is_grid.get(a, False) for a in axes) and all(
-        df[a].nunique() <= 60 for a in axes
-    ):
+    elif all(is_grid.get(a, False) for a in axes) and all(df[a].nunique() <= 60 for a in axes):
         import pandas as pd
 
-        d = pd.DataFrame({"x": df[axes[0]], "y": df[axes[1]], "v": v,
-                          "bad": status != 0})  # fmt: skip
+        d = pd.DataFrame({"x": df[axes[0]], "y": df[axes[1]], "v": v, "bad": status != 0})
         g = d.groupby(["y", "x"])
         cell = g["v"].agg(agg).unstack("x")
         bad = g["bad"].sum().unstack("x")
         xs, ys = cell.columns.to_numpy(), cell.index.to_numpy()
-        im = ax.imshow(cell.to_numpy(dtype=float), origin="lower", aspect="auto",
-                       cmap="viridis")  # fmt: skip
+        vals = cell.to_numpy(dtype=float)
+        im = ax.imshow(vals, origin="lower", aspect="auto", cmap="viridis", norm=_norm(vals))
         fig.colorbar(im, ax=ax, label=rank)
         ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
         ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
         if len(xs) * len(ys) <= 150:
-            vals = cell.to_numpy(dtype=float)
             for iy in range(len(ys)):
                 for ix in range(len(xs)):
                     nb = int(bad.to_numpy()[iy, ix])
                     txt = "" if not np.isfinite(vals[iy, ix]) else f"{vals[iy, ix]:.3g}"
                     if nb:
                         txt += f"\n{nb} failed"
-                    ax.text(ix, iy, txt, ha="center", va="center", fontsize=7, color="w")
+                    light = np.isfinite(vals[iy, ix]) and im.norm(vals[iy, ix]) > 0.6
+                    ax.text(
+                        ix,
+                        iy,
+                        txt,
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                        color="k" if light else "w",
+                    )
         ax.set_xlabel(axes[0])
         ax.set_ylabel(axes[1])
         ax.set_title(title)
@@ -292,7 +316,7 @@ def _robustness_map(plan, df, rank, rank_v, inputs, status, path, Figure) -> boo
         x = df[axes[0]].to_numpy(dtype=float)
         y = df[axes[1]].to_numpy(dtype=float)
         ok = status == 0
-        sc = ax.scatter(x[ok], y[ok], c=v[ok], s=12, cmap="viridis")
+        sc = ax.scatter(x[ok], y[ok], c=v[ok], s=12, cmap="viridis", norm=_norm(v[ok]))
         fig.colorbar(sc, ax=ax, label=rank)
         if (~ok).any():
             ax.scatter(x[~ok], y[~ok], marker="x", c="r", s=20, label="failed")
@@ -333,7 +357,7 @@ def _success_figure(plan, df, inputs, path, Figure) -> bool:
     crit = _criterion(plan.study)
     if not shown:
         ax = axs[0]
-        ax.bar([0], [k / n], yerr=[[k / n - lo], [hi - k / n]], capsize=6)
+        ax.bar([0], [k / n], yerr=[[max(0.0, k / n - lo)], [max(0.0, hi - k / n)]], capsize=6)
         ax.set_xticks([0], ["all runs"])
     for ax, (name, grid) in zip(axs, shown, strict=False):
         xs, masks = _groups_of(df, name, grid)
@@ -343,8 +367,8 @@ def _success_figure(plan, df, inputs, path, Figure) -> bool:
             r = kk / nn if nn else np.nan
             a, b = wilson_interval(kk, nn)
             rate.append(r)
-            elo.append(r - a)
-            ehi.append(b - r)
+            elo.append(max(0.0, r - a) if nn else 0.0)
+            ehi.append(max(0.0, b - r) if nn else 0.0)
         ax.errorbar(xs, rate, yerr=[elo, ehi], fmt="o-", capsize=4)
         ax.axhspan(lo, hi, color="0.85", zorder=0, label=f"all: {k}/{n}")
         ax.set_xlabel(name)
@@ -369,7 +393,12 @@ def _histograms(plan, df, status, path, Figure) -> bool:
         v = metric_values(df, m)[status == 0]
         v = v[np.isfinite(v)]
         if v.size:
-            ax.hist(v, bins=min(40, max(5, int(np.sqrt(v.size)) + 1)))
+            nb = min(40, max(5, int(np.sqrt(v.size)) + 1))
+            if v.min() > 0 and v.max() / v.min() > 1e3:  # wide spread: log bins
+                ax.hist(v, bins=np.geomspace(v.min(), v.max(), nb + 1))
+                ax.set_xscale("log")
+            else:
+                ax.hist(v, bins=nb)
         bound = plan.study.success.get(m)
         if bound is not None:
             ax.axvline(bound, color="r", ls="--", label=f"bound {bound:g}")

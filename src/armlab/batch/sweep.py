@@ -21,9 +21,7 @@ A row depends only on the study and its run index, so all three give the same ta
 from __future__ import annotations
 
 import json
-import math
 import os
-import pickle
 import time
 import warnings
 from collections.abc import Callable, Iterable, Sequence
@@ -41,8 +39,12 @@ __all__ = ["Plan", "ResumeError", "make_plan", "run_chunk", "run_sweep"]
 #: Status code of a run whose realised scenario is invalid (e.g. a normal draw of a
 #: negative mass); codes 0-2 are the loop's (success, non-finite, beyond the limits).
 INVALID = 3
-STATUS_TEXT = {0: "success", 1: "non-finite state", 2: "state beyond the limits",
-               INVALID: "invalid inputs"}  # fmt: skip
+STATUS_TEXT = {
+    0: "success",
+    1: "non-finite state",
+    2: "state beyond the limits",
+    INVALID: "invalid inputs",
+}
 
 MANIFEST = "manifest.json"
 RUNS = "runs.parquet"
@@ -89,8 +91,9 @@ def _kind_of(values: Sequence[Any]) -> tuple[str, int]:
     if all(num(v) for v in values):
         return "float", 1
     sizes = {len(v) for v in values if isinstance(v, list | tuple)}
-    if len(sizes) == 1 and all(isinstance(v, list | tuple) and all(num(x) for x in v)
-                               for v in values):  # fmt: skip
+    if len(sizes) == 1 and all(
+        isinstance(v, list | tuple) and all(num(x) for x in v) for v in values
+    ):
         return "vector", sizes.pop()
     return "json", 1
 
@@ -146,7 +149,21 @@ class Plan:
     steps_per_run: int
     columns: list[tuple[Column, str]] = field(default_factory=list)
     controller_type: str = ""
+    fast: bool = False
     _config: Any = None
+    _builder: Any = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_builder"] = None
+        return state
+
+    def builder(self) -> RunBuilder:
+        if self._builder is None:
+            b = RunBuilder(self.base, self.study)
+            b.fast = b.fast and self.fast
+            self._builder = b
+        return self._builder
 
     @property
     def n_runs(self) -> int:
@@ -173,8 +190,9 @@ class Plan:
             b"armlab.study_hash": self.digest.encode(),
             b"armlab.study_toml": self.study_text.encode(),
             b"armlab.study_json": json.dumps(self.study.canonical(), sort_keys=True).encode(),
-            b"armlab.base_scenario": json.dumps(self.base_dict, sort_keys=True,
-                                                default=str).encode(),  # fmt: skip
+            b"armlab.base_scenario": json.dumps(
+                self.base_dict, sort_keys=True, default=str
+            ).encode(),
             b"armlab.n_runs": str(self.n_runs).encode(),
         }
 
@@ -216,22 +234,26 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
         Naming the study key (``grid[1]`` ...), the scenario key path and the reason.
     """
     study_dir = Path(study_path).parent if study_path != "<study>" else Path.cwd()
-    base0 = _load_base(study, study_dir)
+    src = f"invalid study {str(study_path)!r}"
+    try:
+        base0 = _load_base(study, study_dir)
+    except ScenarioError as e:
+        raise ScenarioError(f"{src}: {e}") from None
     try:
         base = base0.with_overrides(study.overrides) if study.overrides else base0
     except ScenarioError as e:
-        raise ScenarioError(f"invalid study: `overrides`: {e}") from None
+        raise ScenarioError(f"{src}: `overrides`: {e}") from None
     config = base.sim_config()
     ctrl_type = base.controller.type
     for index in study.validation_indices():
         values, overrides = study.realise(index)
         try:
             sc = base.with_overrides(overrides)
-        except ScenarioError as e:
+            sc.to_run()
+        except (ArmlabError, ValueError, TypeError) as e:
             where = _blame(study, overrides, str(e))
             raise ScenarioError(
-                f"invalid study: {where}: applied to base scenario {study.base!r} "
-                f"(run {index}): {e}"
+                f"{src}: {where}: applied to base scenario {study.base!r} (run {index}): {e}"
             ) from None
         if sc.sim_config() != config or sc.controller.type != ctrl_type:  # pragma: no cover
             raise ScenarioError("invalid study: the varied keys change the sim settings")
@@ -249,6 +271,9 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
         controller_type=ctrl_type,
     )
     plan.digest = study.digest({"base": plan.base_dict, "version": plan.version})
+    builder = RunBuilder(base, study)
+    plan.fast = builder.verify(study, study.validation_indices())
+    plan._builder = builder
     return plan
 
 
@@ -261,25 +286,170 @@ def _blame(study: Study, overrides: dict[str, Any], message: str) -> str:
     return "a varied key"
 
 
+# --------------------------------------------------------------------------- builder
+
+#: Scenario sections the fast path rebuilds on its own (with the section's own model).
+_FAST_SECTIONS = frozenset({"plant", "nominal", "controller", "disturbance", "initial", "seed"})
+
+
+def _section(path: str) -> str:
+    return path.split(".", 1)[0].split("[", 1)[0]
+
+
+class RunBuilder:
+    """Builds the :class:`~armlab.sim.Run` of a run from its overrides.
+
+    The reference path is ``base.with_overrides(overrides).to_run()`` (the whole scenario
+    validated again, ~0.4 ms).  The fast path validates only the sections the overrides
+    touch, through the same pydantic section models and constructors the scenario uses
+    (``PlantSpec`` -> ``TwoLinkArm``, ``ControllerSpec`` -> the controller, ...), and
+    replaces them in the base run with ``dataclasses.replace``.  It is used only if it gives
+    the same runs as the reference path on the study's validation runs (checked by
+    :meth:`verify`), and any run it rejects is rebuilt by the reference path, so errors
+    read the same.
+    """
+
+    def __init__(self, base, study: Study) -> None:
+        self.base = base
+        self.fast = False
+        self._refs: dict[str, Any] = {}
+        sections = {_section(p) for _, e in study.entries() for p in e.paths}
+        if not sections <= _FAST_SECTIONS:
+            return
+        try:
+            from armlab.scenarios import schema
+
+            self._schema = schema
+            self._run = base.to_run()
+            self._dict = base.to_dict()
+        except Exception:  # noqa: BLE001 - no fast path; the reference path still works
+            return
+        self.fast = True
+
+    def slow(self, overrides: dict[str, Any]):
+        sc = self.base.with_overrides(overrides) if overrides else self.base
+        if sc.controller.type != self.base.controller.type or sc.sim != self.base.sim:
+            raise ScenarioError("the varied keys change the controller type or sim settings")
+        return sc.to_run()
+
+    def build(self, overrides: dict[str, Any]):
+        if not self.fast or not overrides:
+            return self.slow(overrides)
+        try:
+            return self._fast(overrides)
+        except Exception:  # noqa: BLE001 - let the reference path give the message
+            return self.slow(overrides)
+
+    def _fast(self, overrides: dict[str, Any]):
+        import dataclasses as dc
+
+        sch = self._schema
+        touched = {_section(p) for p in overrides}
+        data = {k: _copy(self._dict.get(k)) for k in touched}
+        data = {k: v for k, v in data.items() if v is not None}
+        for key, value in overrides.items():
+            sch._set_path(data, key, sch._plain(value), self.base.name)
+        run = self._run
+        changes: dict[str, Any] = {}
+        if "plant" in touched:
+            spec = sch.PlantSpec.model_validate(data["plant"])
+            changes["plant"] = spec.arm()
+            changes["reference"] = self._reference(spec)
+        if "nominal" in touched or "controller" in touched:
+            nominal = (
+                sch.PlantSpec.model_validate(data["nominal"]).arm()
+                if "nominal" in touched
+                else run.controller.nominal
+            )
+            if "controller" in touched:
+                spec = sch.ControllerSpec.model_validate(data["controller"])
+                if spec.type != self.base.controller.type:
+                    raise ScenarioError("controller type changed")
+                changes["controller"] = spec.controller(nominal)
+            else:
+                changes["controller"] = dc.replace(run.controller, nominal=nominal)
+        if "disturbance" in touched:
+            changes["disturbance"] = sch.DisturbanceSpec.model_validate(
+                data["disturbance"]
+            ).disturbance()
+        if "initial" in touched:
+            ini = sch.InitialSpec.model_validate(data["initial"])
+            changes["q0"] = tuple(ini.q)
+            changes["qd0"] = tuple(ini.qd)
+        if "seed" in touched:
+            seed = data["seed"]
+            if not (isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**64):
+                raise ScenarioError("bad seed")
+            changes["seed"] = seed
+        return dc.replace(run, **changes)
+
+    def _reference(self, plant_spec):
+        """The reference for a plant (references may use the arm, e.g. Cartesian paths)."""
+        key = json.dumps(plant_spec.model_dump(), sort_keys=True)
+        ref = self._refs.get(key)
+        if ref is None:
+            if len(self._refs) > 1024:
+                self._refs.clear()
+            ref = self.base.model_copy(update={"plant": plant_spec}).to_reference()
+            self._refs[key] = ref
+        return ref
+
+    def verify(self, study: Study, indices: Iterable[int]) -> bool:
+        """Use the fast path only if it equals the reference path on ``indices``."""
+        if not self.fast:
+            return False
+        for index in indices:
+            _, overrides = study.realise(index)
+            try:
+                a = self._fast(overrides)
+            except Exception:  # noqa: BLE001
+                self.fast = False
+                return False
+            if not same_run(a, self.slow(overrides)):
+                self.fast = False
+                return False
+        return True
+
+
+def _copy(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _copy(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_copy(x) for x in v]
+    return v
+
+
+def same_run(a, b) -> bool:
+    """Two runs are equal field by field (references compared by their description)."""
+    import dataclasses as dc
+
+    for f in dc.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if f.name == "reference":
+            if repr(x.to_dict()) != repr(y.to_dict()):
+                return False
+        elif x != y:
+            return False
+    return True
+
+
 # --------------------------------------------------------------------------- chunks
 
 
 def _build(plan: Plan, start: int, stop: int):
     """Runs of ``[start, stop)``: ``(runs, positions, values, seeds, errors)``."""
-    config = plan.config()
+    builder = plan.builder()
     runs, pos, vals, seeds, errors = [], [], [], [], []
     for k, index in enumerate(range(start, stop)):
         values, overrides = plan.study.realise(index)
         vals.append(values)
         err = ""
         try:
-            sc = plan.base.with_overrides(overrides) if overrides else plan.base
-            if sc.controller.type != plan.controller_type or sc.sim_config() != config:
-                raise ScenarioError("the varied keys change the controller type or sim settings")
-            run = sc.to_run()
+            run = builder.build(overrides)
         except (ArmlabError, ValueError, TypeError) as e:
             err = str(e) or type(e).__name__
-            seeds.append(int(overrides.get("seed", plan.base.seed)))
+            seed = overrides.get("seed", plan.base.seed)
+            seeds.append(int(seed) if isinstance(seed, int) and 0 <= seed < 2**64 else 0)
         else:
             runs.append(run)
             pos.append(k)
@@ -304,7 +474,7 @@ def _table(plan: Plan, start: int, stop: int, built, result, offset: int = 0):
     n = stop - start
     cols: dict[str, Any] = {"index": pa.array(np.arange(start, stop, dtype=np.int64))}
     for col, src in plan.columns:
-        raw = [v.get(src, _path_value(plan, v, src)) for v in vals]
+        raw = [v[src] for v in vals]
         if col.kind == "int":
             cols[col.name] = pa.array(np.asarray(raw, dtype=np.int64))
         elif col.kind == "float":
@@ -334,14 +504,6 @@ def _table(plan: Plan, start: int, stop: int, built, result, offset: int = 0):
     cols["success"] = pa.array(success_mask(plan.study, metrics, status))
     cols["error"] = pa.array(errors, pa.string())
     return pa.table(cols)
-
-
-def _path_value(plan: Plan, values: dict[str, Any], path: str) -> Any:
-    """The value a scaled path received (not stored in ``values``)."""
-    for _, entry in plan.study.entries():
-        if path in entry.paths and entry.column in values:
-            return entry.assign(values[entry.column])[path]
-    raise KeyError(path)  # pragma: no cover
 
 
 def success_mask(study: Study, metrics: dict[str, np.ndarray], status: np.ndarray) -> np.ndarray:
@@ -443,8 +605,7 @@ def _prepare_out(plan: Plan, out: Path, resume: bool) -> list[int]:
         if man.get("study_hash") != plan.digest:
             why = ""
             if man.get("armlab_version") != plan.version:
-                why = (f" (written by armlab {man.get('armlab_version')}, this is "
-                       f"{plan.version})")  # fmt: skip
+                why = f" (written by armlab {man.get('armlab_version')}, this is {plan.version})"
             raise ResumeError(
                 f"cannot resume {out}: it holds a sweep of another study (study hash "
                 f"{str(man.get('study_hash'))[:12]}, this study {plan.digest[:12]}){why}; the "
@@ -539,8 +700,7 @@ class _Progress:
                 TimeRemainingColumn(),
             )
             self._p.start()
-            self._task = self._p.add_task("runs", total=self.total, completed=done,
-                                          rate="")  # fmt: skip
+            self._task = self._p.add_task("runs", total=self.total, completed=done, rate="")
 
     def rates(self) -> tuple[float, float, float]:
         dt = max(time.perf_counter() - self.t0, 1e-9)
@@ -551,8 +711,9 @@ class _Progress:
         self.done += n
         if self._p is not None:
             _, rps, sps = self.rates()
-            self._p.update(self._task, advance=n,
-                           rate=f"{rps:,.1f} runs/s  {sps / 1e6:,.2f} M arm-steps/s")  # fmt: skip
+            self._p.update(
+                self._task, advance=n, rate=f"{rps:,.1f} runs/s  {sps / 1e6:,.2f} M arm-steps/s"
+            )
 
     def close(self) -> None:
         if self._p is not None:
@@ -584,21 +745,20 @@ def _groups(plan: Plan, chunks: list[int], threads: int | None) -> Iterable[list
         yield group
 
 
-def _run_local(plan: Plan, out: Path, chunks: list[int], progress: _Progress,
-               threads: int | None) -> None:  # fmt: skip
-    for group in _groups(plan, chunks, threads):
-        tables = run_chunks(plan, group, threads)
-        for c, t in zip(group, tables, strict=True):
-            _save_chunk(plan, out, c, t)
-            progress.advance(t.num_rows)
-
-
 def _sampling_warning(plan: Plan) -> str | None:
-    try:
-        run = plan.base.to_run()
-    except (ArmlabError, ValueError):  # pragma: no cover
-        return None
-    return run.controller.sampling_warning(plan.config().period)
+    """The controller's sampling-rate warning for the base run or any check run."""
+    period = plan.config().period
+    builder = plan.builder()
+    for index in [None, *plan.study.validation_indices()]:
+        try:
+            run = builder.build(plan.study.realise(index)[1]) if index is not None else None
+            run = run or plan.base.to_run()
+        except (ArmlabError, ValueError, TypeError):  # pragma: no cover - checked by the plan
+            continue
+        msg = run.controller.sampling_warning(period)
+        if msg:
+            return msg if index is None else f"run {index} (and maybe others): {msg}"
+    return None
 
 
 def run_sweep(
@@ -686,8 +846,9 @@ def run_sweep(
         "runs_per_s": rps,
         "arm_steps_per_s": sps,
         "steps_per_run": plan.steps_per_run,
-        "backend": "dask-scheduler" if scheduler else (f"dask-local-{workers}" if workers
-                                                       else "in-process"),  # fmt: skip
+        "backend": "dask-scheduler"
+        if scheduler
+        else (f"dask-local-{workers}" if workers else "in-process"),
     }
     summary = write_summary(plan, table, out, throughput=throughput)
     if progress:
@@ -726,11 +887,3 @@ def load_plan_from_out(out: Path) -> Plan:  # pragma: no cover - convenience
 
     st = parse_study(tomllib.loads(man["study_toml"]), repr(man["study_file"]))
     return make_plan(st, man["study_toml"], man["study_file"])
-
-
-def _dumps(plan: Plan) -> bytes:
-    return pickle.dumps(plan, protocol=pickle.HIGHEST_PROTOCOL)
-
-
-def _isfinite(x: float) -> bool:  # pragma: no cover
-    return math.isfinite(x)

@@ -12,14 +12,36 @@ from armlab.control.base import (
     register,
 )
 from armlab.control.computed_torque import ComputedTorque
+from armlab.control.integral_smc import IntegralSMC
+from armlab.control.ndob_ct import NDOBComputedTorque
 from armlab.control.pd_gravity import PDGravity
+from armlab.control.pid import PID
+from armlab.control.pid_smc import PIDSlidingMode
+from armlab.control.robust_bound import RobustBound
+from armlab.control.slotine_li import SlotineLi
 from armlab.control.smc import SlidingModeController
+from armlab.control.smc_pe import SMCPerturbationEstimation
+from armlab.control.super_twisting import SuperTwisting
+from armlab.control.tdc import TimeDelayControl
+from armlab.control.terminal_smc import TerminalSMC
+from armlab.control.ude import UDE
 
 __all__ = [
     "Controller",
     "ComputedTorque",
+    "IntegralSMC",
+    "NDOBComputedTorque",
     "PDGravity",
+    "PID",
+    "PIDSlidingMode",
+    "RobustBound",
+    "SMCPerturbationEstimation",
     "SlidingModeController",
+    "SlotineLi",
+    "SuperTwisting",
+    "TerminalSMC",
+    "TimeDelayControl",
+    "UDE",
     "available",
     "controller_class",
     "make_controller",

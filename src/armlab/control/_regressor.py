@@ -47,6 +47,16 @@ def sig(x, p):
     return math.copysign(math.pow(abs(x), p), x)
 
 
+@inline_jit
+def sig_lin(x, p, delta):
+    """``sig(x)^p`` for ``|x| >= delta``, the chord ``x delta^(p-1)`` inside (continuous).
+
+    For ``p < 1`` this caps the slope at ``delta^(p-1)`` (the slope of ``sig`` is infinite
+    at 0, which makes a sampled loop chatter).
+    """
+    return x * math.pow(max(abs(x), delta), p - 1.0)
+
+
 def regressor_numpy(q, qd, v, a, g: float = 9.8) -> np.ndarray:
     """:func:`regressor` on one point, as a (2, 5) array (for tests and helpers)."""
     c1, s2, c2 = math.cos(q[0]), math.sin(q[1]), math.cos(q[1])

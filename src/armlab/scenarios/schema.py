@@ -27,6 +27,7 @@ import re
 from collections.abc import Mapping
 from typing import Annotated, Any, ClassVar
 
+import numpy as np
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -136,9 +137,9 @@ def rebase(exc: Exception, data: Any, prefix: tuple[str | int, ...] = ()) -> _In
         if not found:
             continue
         detail = msg
-        if m.start() == 0:
-            detail = msg[m.end() :].lstrip(" :")
-            detail = re.sub(r",? got [^;]*$", "", detail)
+        rest = msg[m.end() :].lstrip(" :")
+        if m.start() == 0 and rest[:1].isalpha():
+            detail = re.sub(r",? got [^;]*$", "", rest)
         return _Invalid(rel, detail or msg, value, True)
     return _Invalid((), msg)
 
@@ -205,8 +206,10 @@ class PlantSpec(_Section):
 class ControllerSpec(BaseModel):
     """``type`` (a registered controller name) plus that controller's parameters.
 
-    The parameters are checked by the controller itself (unknown ones are rejected);
-    after validation the table holds every parameter, defaults included.
+    The parameters are checked by the controller itself (unknown ones are rejected).
+    The table keeps the parameters as given: a parameter left out takes the controller's
+    default, which may depend on the nominal arm (``to_toml`` lists the defaults in effect
+    as comments).
     """
 
     model_config = ConfigDict(extra="allow", strict=True, validate_default=True)
@@ -215,9 +218,8 @@ class ControllerSpec(BaseModel):
 
     @model_validator(mode="after")
     def _build(self) -> ControllerSpec:
-        ctrl = self.controller()
-        resolved = {k: _plain(v) for k, v in ctrl.to_dict().items() if k != "type"}
-        self.__pydantic_extra__ = {k: v for k, v in resolved.items() if v is not None}
+        self.controller()
+        self.__pydantic_extra__ = {k: _plain(v) for k, v in self.params.items()}
         return self
 
     @property
@@ -394,7 +396,9 @@ class Scenario(BaseModel):
     controller: ControllerSpec = Field(default_factory=ControllerSpec)
     reference: dict[str, Any] = Field(
         default_factory=lambda: {
-            "kind": "expression", "q1": "0.2 + 0.3*cos(t)", "q2": "0.2 - 0.4*sin(t)",
+            "kind": "expression",
+            "q1": "0.2 + 0.3*cos(t)",
+            "q2": "0.2 - 0.4*sin(t)",
         },  # fmt: skip
         description="a table with `kind` (expression, setpoint, step, quintic, cartesian)",
     )
@@ -422,7 +426,13 @@ class Scenario(BaseModel):
         except _Invalid as inv:
             inv.path = ("controller", *inv.path)
             raise
-        self.to_reference()
+        ref = self.to_reference()
+        # a Cartesian path may leave the workspace: find out now, on a coarse time grid
+        t = np.linspace(0.0, float(self.sim.t_final), 2001)
+        try:
+            ref.evaluate(t)
+        except (ArmlabError, ValueError) as exc:
+            raise _Invalid(("reference",), str(exc)) from None
         return self
 
     # ---------------------------------------------------------------- building
@@ -498,7 +508,17 @@ class Scenario(BaseModel):
         for line in self.description.splitlines():
             head.append(f"# {line}".rstrip())
         head.append("# format: docs/scenarios.md (units: rad, rad/s, s, N m, kg, m)")
-        return "\n".join(head) + "\n\n" + dumps_toml(self.to_dict(), comments=comments)
+        notes: dict[str, list[str]] = {}
+        if comments:
+            given = self.controller.params
+            ctrl = self.to_run().controller.to_dict()
+            notes["controller"] = [
+                f"# {_toml_key(k)} = {show(_plain(v))}  (default in effect)"
+                for k, v in ctrl.items()
+                if k != "type" and k not in given and v is not None
+            ]
+        body = dumps_toml(self.to_dict(), comments=comments, notes=notes)
+        return "\n".join(head) + "\n\n" + body
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
         """A copy with values changed at dotted key paths, validated again.
@@ -546,9 +566,15 @@ def _toml_value(v: Any) -> str:
     raise ScenarioError(f"cannot write {v!r} ({type(v).__name__}) to TOML")
 
 
-def dumps_toml(data: Mapping[str, Any], comments: bool = False) -> str:
+def dumps_toml(
+    data: Mapping[str, Any],
+    comments: bool = False,
+    notes: Mapping[str, list[str]] | None = None,
+) -> str:
     """TOML text of a scenario dictionary: top-level tables as ``[sections]``, deeper
-    tables inline (``d1 = { kind = "uniform", ... }``), arrays on one line."""
+    tables inline (``d1 = { kind = "uniform", ... }``), arrays on one line; ``notes``
+    are comment lines added at the end of a section."""
+    notes = notes or {}
     lines: list[str] = []
     for k, v in data.items():
         if not isinstance(v, Mapping):
@@ -565,6 +591,7 @@ def dumps_toml(data: Mapping[str, Any], comments: bool = False) -> str:
             if f is not None and f.description and k != "disturbance":
                 line = f"{line:<28}  # {f.description}"
             lines.append(line)
+        lines.extend(notes.get(k, []))
     return "\n".join(lines) + "\n"
 
 

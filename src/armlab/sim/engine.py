@@ -158,6 +158,8 @@ class BatchResult:
     final_state : (N, 4) -- q1, q2, qd1, qd2 at t_final.
     t : (n_rec,) s and trajectories : (16, n_rec, N) with rows ``loop.REC_FIELDS``, when
         recorded (``record_stride > 0``), else empty.
+    final_controller_state : (n_state, N) -- controller state at t_final, rows
+        ``state_names`` of the controller class (one zero row if it has none).
     """
 
     metrics: dict[str, np.ndarray]
@@ -167,6 +169,7 @@ class BatchResult:
     final_state: np.ndarray
     t: np.ndarray
     trajectories: np.ndarray
+    final_controller_state: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -329,6 +332,7 @@ def simulate_batch(
         final_state=x0.T.copy(),
         t=t_samples[::stride][:n_rec] if n_rec else np.empty(0),
         trajectories=rec,
+        final_controller_state=cstate,
     )
 
 

@@ -61,54 +61,251 @@ F_TAB, F_STEP, F_SIN, F_UNI, F_GAU = range(5)
 OK, NONFINITE, LIMIT = 0, 1, 2
 
 
-@njit(cache=True, error_model="numpy")
-def _disturbance(m, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, out1, out2):
-    """Disturbance torques (N m) of arms ``i0 .. i0+nb`` at ``t = m h / 2`` into ``out``."""
+# ---- the block workspace -------------------------------------------------------------
+# All per-arm floats of a block live in one flat array ``W = np.zeros(N_ROWS * BLOCK)``:
+# row ``r`` of arm ``j`` (``0 <= j < nb <= BLOCK``) is ``W[r * BLOCK + j]``.  The offsets
+# between rows are then compile-time multiples of ``BLOCK``, so LLVM proves that an arm
+# loop's loads and stores never overlap and vectorises it without runtime alias checks
+# (with one array per row it needed a check per pair of arrays and gave up).  The
+# controller's ``P`` and ``X`` stay 2-D (the law indexes ``P[row, i]``) but are also
+# allocated with ``BLOCK`` columns.  The names below are offsets, ``row * BLOCK``:
+#
+#   rows     offset     content
+#   0-8      _PL        plant, PLANT_FIELDS order (a1 a2 a3 g1 g2 b1 b2 fc1 fc2)
+#   9-10     _TMAX      torque limit of joint 1, 2
+#   11-12    _PHI       boundary-layer width of joint 1, 2 (metric last_outside)
+#   13-18    _REF       reference at the sample: r1 r2 rd1 rd2 rdd1 rdd2
+#   19-22    _Q1.._W2   state q1 q2 qd1 qd2
+#   23-26    _S1.._C2   sin q1, cos q1, sin q2, cos q2 of the state (updated with it)
+#   27-28    _TAU1,2    torque, held over the control period
+#   29-34    _OUT       law outputs tau_sw1 tau_sw2 s1 s2 est1 est2
+#   35-40    _DA1..     disturbance at t (_DA1, _DA2), t + h/2 (_DH*), t + h (_DN*)
+#   41-44    _RND       held random value of kind (0 uniform, 1 normal), joint jt: row 2 kind + jt
+#   45-52    _ZHP       high-pass filter delays of joint jt, delay d: row 4 jt + d
+#   53-74    _AC        metric accumulators of joint jt, ACC_FIELDS row a: row 11 jt + a
+#   75-100   _DPAR      disturbance parameters, DIST_FIELDS row r of joint jt: row 2 r + jt
+_PL = 0 * BLOCK
+_TMAX = 9 * BLOCK
+_PHI = 11 * BLOCK
+_REF = 13 * BLOCK
+_Q1, _Q2, _W1, _W2 = 19 * BLOCK, 20 * BLOCK, 21 * BLOCK, 22 * BLOCK
+_S1, _C1, _S2, _C2 = 23 * BLOCK, 24 * BLOCK, 25 * BLOCK, 26 * BLOCK
+_TAU1, _TAU2 = 27 * BLOCK, 28 * BLOCK
+_OUT = 29 * BLOCK
+_DA1, _DA2, _DH1, _DH2, _DN1, _DN2 = (r * BLOCK for r in range(35, 41))
+_RND = 41 * BLOCK
+_ZHP = 45 * BLOCK
+_AC = 53 * BLOCK
+_DPAR = 75 * BLOCK
+N_ROWS = 101
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _dp(r, jt):
+    """Offset of the disturbance parameter ``DIST_FIELDS[r]`` of joint ``jt`` in ``W``."""
+    return _DPAR + (2 * r + jt) * BLOCK
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _disturbance(W, o, m, h, i0, nb, dtab, dtab_idx, seeds, dflags, rnd_n):
+    """Disturbance torques (N m) at ``t = m h / 2`` into rows ``o`` (joint 1), ``o + BLOCK``."""
     t = 0.5 * m * h
+    o2 = o + BLOCK
     for j in range(nb):
-        i = i0 + j
-        out1[j] = dpar[D_CONST, 0, i]
-        out2[j] = dpar[D_CONST, 1, i]
+        W[o + j] = W[_dp(D_CONST, 0) + j]
+        W[o2 + j] = W[_dp(D_CONST, 1) + j]
     if dflags[F_TAB]:
-        for j in range(nb):
-            i = i0 + j
-            tb = dtab_idx[i]
-            out1[j] += dpar[D_TAB, 0, i] * dtab[tb, m, 0]
-            out2[j] += dpar[D_TAB, 1, i] * dtab[tb, m, 1]
+        if dtab.shape[0] == 1:  # one table for the block: broadcast its value
+            g1 = dtab[0, m, 0]
+            g2 = dtab[0, m, 1]
+            for j in range(nb):
+                W[o + j] += W[_dp(D_TAB, 0) + j] * g1
+                W[o2 + j] += W[_dp(D_TAB, 1) + j] * g2
+        else:
+            for j in range(nb):
+                tb = dtab_idx[i0 + j]
+                W[o + j] += W[_dp(D_TAB, 0) + j] * dtab[tb, m, 0]
+                W[o2 + j] += W[_dp(D_TAB, 1) + j] * dtab[tb, m, 1]
     if dflags[F_STEP]:
         for j in range(nb):
-            i = i0 + j
-            out1[j] += dpar[D_STEP_V, 0, i] * (1.0 if t >= dpar[D_STEP_T, 0, i] else 0.0)
-            out2[j] += dpar[D_STEP_V, 1, i] * (1.0 if t >= dpar[D_STEP_T, 1, i] else 0.0)
+            W[o + j] += W[_dp(D_STEP_V, 0) + j] * (1.0 if t >= W[_dp(D_STEP_T, 0) + j] else 0.0)
+            W[o2 + j] += W[_dp(D_STEP_V, 1) + j] * (1.0 if t >= W[_dp(D_STEP_T, 1) + j] else 0.0)
     if dflags[F_SIN]:
         for j in range(nb):
-            i = i0 + j
-            out1[j] += dpar[D_SIN_A, 0, i] * math.sin(dpar[D_SIN_W, 0, i] * t + dpar[D_SIN_P, 0, i])
-            out2[j] += dpar[D_SIN_A, 1, i] * math.sin(dpar[D_SIN_W, 1, i] * t + dpar[D_SIN_P, 1, i])
+            W[o + j] += W[_dp(D_SIN_A, 0) + j] * math.sin(
+                W[_dp(D_SIN_W, 0) + j] * t + W[_dp(D_SIN_P, 0) + j]
+            )
+            W[o2 + j] += W[_dp(D_SIN_A, 1) + j] * math.sin(
+                W[_dp(D_SIN_W, 1) + j] * t + W[_dp(D_SIN_P, 1) + j]
+            )
     if dflags[F_UNI] or dflags[F_GAU]:
+        uni = dflags[F_UNI]
+        gau = dflags[F_GAU]
         for j in range(nb):
             i = i0 + j
             for jt in range(2):
                 acc = 0.0
-                if dflags[F_UNI]:
-                    n = int(math.floor(t / dpar[D_UNI_HOLD, jt, i]))
+                if uni:
+                    n = int(math.floor(t / W[_dp(D_UNI_HOLD, jt) + j]))
                     if n != rnd_n[0, jt, j]:
                         u = hash_uniform(seeds[i], jt, n)
-                        lo = dpar[D_UNI_LO, jt, i]
-                        rnd_v[0, jt, j] = lo + (dpar[D_UNI_HI, jt, i] - lo) * u
+                        lo = W[_dp(D_UNI_LO, jt) + j]
+                        W[_RND + jt * BLOCK + j] = lo + (W[_dp(D_UNI_HI, jt) + j] - lo) * u
                         rnd_n[0, jt, j] = n
-                    acc += rnd_v[0, jt, j]
-                if dflags[F_GAU]:
-                    n = int(math.floor(t / dpar[D_GAU_HOLD, jt, i]))
+                    acc += W[_RND + jt * BLOCK + j]
+                if gau:
+                    n = int(math.floor(t / W[_dp(D_GAU_HOLD, jt) + j]))
                     if n != rnd_n[1, jt, j]:
                         z = hash_normal(seeds[i], 2 + jt, n)
-                        rnd_v[1, jt, j] = dpar[D_GAU_MU, jt, i] + dpar[D_GAU_SD, jt, i] * z
+                        W[_RND + (2 + jt) * BLOCK + j] = (
+                            W[_dp(D_GAU_MU, jt) + j] + W[_dp(D_GAU_SD, jt) + j] * z
+                        )
                         rnd_n[1, jt, j] = n
-                    acc += rnd_v[1, jt, j]
-                if jt == 0:
-                    out1[j] += acc
-                else:
-                    out2[j] += acc
+                    acc += W[_RND + (2 + jt) * BLOCK + j]
+                W[o + jt * BLOCK + j] += acc
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _accumulate(W, a, z, j, t, after, first, e, u, du, sv, ph, b):
+    """Add one sample of one joint of arm ``j`` to its metrics (rows of ``ACC_FIELDS``).
+
+    ``a`` / ``z`` are the offsets of the joint's accumulators / filter delays, ``e`` the
+    error, ``u`` the torque, ``du`` its change, ``sv`` the sliding variable, ``ph`` the
+    boundary layer, ``b`` the high-pass coefficients (b00 b01 b02 a01 a02 b10 b11 b12 a11 a12).
+    """
+    ae = abs(e)
+    W[a + A_SUM_E2 * BLOCK + j] += e * e
+    W[a + A_SUM_E2_AFTER * BLOCK + j] += after * e * e
+    W[a + A_SUM_ABS_E * BLOCK + j] += ae
+    W[a + A_SUM_T_ABS_E * BLOCK + j] += t * ae
+    W[a + A_MAX_E * BLOCK + j] = max(W[a + A_MAX_E * BLOCK + j], ae)
+    W[a + A_MAX_E_AFTER * BLOCK + j] = max(W[a + A_MAX_E_AFTER * BLOCK + j], after * ae)
+    W[a + A_SUM_TAU2 * BLOCK + j] += u * u
+    W[a + A_PEAK_TAU * BLOCK + j] = max(W[a + A_PEAK_TAU * BLOCK + j], abs(u))
+    W[a + A_SUM_DTAU * BLOCK + j] += first * du
+    lo = W[a + A_LAST_OUTSIDE * BLOCK + j]
+    W[a + A_LAST_OUTSIDE * BLOCK + j] = t if abs(sv) > ph else lo
+    # 4th-order Butterworth high-pass: two biquads in transposed direct form II
+    y = b[0] * u + W[z + j]
+    W[z + j] = b[1] * u - b[3] * y + W[z + BLOCK + j]
+    W[z + BLOCK + j] = b[2] * u - b[4] * y
+    y2 = b[5] * y + W[z + 2 * BLOCK + j]
+    W[z + 2 * BLOCK + j] = b[6] * y - b[8] * y2 + W[z + 3 * BLOCK + j]
+    W[z + 3 * BLOCK + j] = b[7] * y - b[9] * y2
+    W[a + A_SUM_HP2 * BLOCK + j] += y2 * y2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _control(W, cp, cs, nb, t, Tc, after, first, b):
+    """Law, torque clip and metrics of every arm of the block at sample time ``t``."""
+    for j in range(nb):
+        x1 = W[_Q1 + j]
+        x2 = W[_Q2 + j]
+        s1 = W[_S1 + j]
+        c1 = W[_C1 + j]
+        s2 = W[_S2 + j]
+        c2 = W[_C2 + j]
+        r1 = W[_REF + j]
+        r2 = W[_REF + BLOCK + j]
+        u1, u2, sw1, sw2, sv1, sv2, e1, e2 = control_law(
+            cp, cs, j, t, Tc, x1, x2, W[_W1 + j], W[_W2 + j], s1, c1, s2, c2,
+            s1 * c2 + c1 * s2, c1 * c2 - s1 * s2, r1, r2, W[_REF + 2 * BLOCK + j],
+            W[_REF + 3 * BLOCK + j], W[_REF + 4 * BLOCK + j], W[_REF + 5 * BLOCK + j],
+        )  # fmt: skip
+        m1 = W[_TMAX + j]
+        m2 = W[_TMAX + BLOCK + j]
+        u1 = m1 if u1 > m1 else (-m1 if u1 < -m1 else u1)
+        u2 = m2 if u2 > m2 else (-m2 if u2 < -m2 else u2)
+        W[_OUT + j] = sw1
+        W[_OUT + BLOCK + j] = sw2
+        W[_OUT + 2 * BLOCK + j] = sv1
+        W[_OUT + 3 * BLOCK + j] = sv2
+        W[_OUT + 4 * BLOCK + j] = e1
+        W[_OUT + 5 * BLOCK + j] = e2
+        du1 = abs(u1 - W[_TAU1 + j])
+        du2 = abs(u2 - W[_TAU2 + j])
+        W[_TAU1 + j] = u1
+        W[_TAU2 + j] = u2
+        _accumulate(W, _AC, _ZHP, j, t, after, first, r1 - x1, u1, du1, sv1, W[_PHI + j], b)
+        _accumulate(W, _AC + 11 * BLOCK, _ZHP + 4 * BLOCK, j, t, after, first, r2 - x2, u2,
+                    du2, sv2, W[_PHI + BLOCK + j], b)  # fmt: skip
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _rk4(W, nb, h):
+    """One classical RK4 step of ``h`` s for every arm of the block, torque held.
+
+    Also takes the sines and cosines of the new state (for the next step or the law) and
+    moves the disturbance at ``t + h`` to the rows of ``t``.
+    """
+    hh = 0.5 * h
+    h6 = h / 6.0
+    for j in range(nb):
+        pa1 = W[_PL + j]
+        pa2 = W[_PL + BLOCK + j]
+        pa3 = W[_PL + 2 * BLOCK + j]
+        pg1 = W[_PL + 3 * BLOCK + j]
+        pg2 = W[_PL + 4 * BLOCK + j]
+        pb1 = W[_PL + 5 * BLOCK + j]
+        pb2 = W[_PL + 6 * BLOCK + j]
+        pf1 = W[_PL + 7 * BLOCK + j]
+        pf2 = W[_PL + 8 * BLOCK + j]
+        x1 = W[_Q1 + j]
+        x2 = W[_Q2 + j]
+        v1 = W[_W1 + j]
+        v2 = W[_W2 + j]
+        s1 = W[_S1 + j]
+        c1 = W[_C1 + j]
+        s2 = W[_S2 + j]
+        c2 = W[_C2 + j]
+        t1 = W[_TAU1 + j]
+        t2 = W[_TAU2 + j]
+        dh1 = W[_DH1 + j]
+        dh2 = W[_DH2 + j]
+        dn1 = W[_DN1 + j]
+        dn2 = W[_DN2 + j]
+        # stage 1
+        k1a, k1b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                         c1, s2, c2, c1 * c2 - s1 * s2, v1, v2,
+                         t1 + W[_DA1 + j], t2 + W[_DA2 + j])  # fmt: skip
+        # stage 2
+        u1 = v1 + hh * k1a
+        u2 = v2 + hh * k1b
+        s1, c1 = sincos(x1 + hh * v1)
+        s2, c2 = sincos(x2 + hh * v2)
+        k2a, k2b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                         c1, s2, c2, c1 * c2 - s1 * s2, u1, u2,
+                         t1 + dh1, t2 + dh2)  # fmt: skip
+        # stage 3
+        z1 = v1 + hh * k2a
+        z2 = v2 + hh * k2b
+        s1, c1 = sincos(x1 + hh * u1)
+        s2, c2 = sincos(x2 + hh * u2)
+        k3a, k3b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                         c1, s2, c2, c1 * c2 - s1 * s2, z1, z2,
+                         t1 + dh1, t2 + dh2)  # fmt: skip
+        # stage 4
+        p1 = v1 + h * k3a
+        p2 = v2 + h * k3b
+        s1, c1 = sincos(x1 + h * z1)
+        s2, c2 = sincos(x2 + h * z2)
+        k4a, k4b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                         c1, s2, c2, c1 * c2 - s1 * s2, p1, p2,
+                         t1 + dn1, t2 + dn2)  # fmt: skip
+        y1 = x1 + h6 * (v1 + 2.0 * (u1 + z1) + p1)
+        y2 = x2 + h6 * (v2 + 2.0 * (u2 + z2) + p2)
+        W[_Q1 + j] = y1
+        W[_Q2 + j] = y2
+        W[_W1 + j] = v1 + h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
+        W[_W2 + j] = v2 + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
+        s1, c1 = sincos(y1)
+        s2, c2 = sincos(y2)
+        W[_S1 + j] = s1
+        W[_C1 + j] = c1
+        W[_S2 + j] = s2
+        W[_C2 + j] = c2
+        W[_DA1 + j] = dn1
+        W[_DA2 + j] = dn2
 
 
 @njit(cache=True, error_model="numpy")
@@ -118,286 +315,151 @@ def _run_block(
 ):  # fmt: skip
     nb = i1 - i0
     Tc = h * n_sub
-    # block-local contiguous copies: the arm loops below index them by j in range(nb)
-    pl = np.ascontiguousarray(plant[:, i0:i1])
-    cp = np.ascontiguousarray(cpar[:, i0:i1])
-    cs = np.ascontiguousarray(cstate[:, i0:i1])
-    tmax = np.ascontiguousarray(tau_max[:, i0:i1])
-    ph = np.ascontiguousarray(phi[:, i0:i1])
-    ridx = np.ascontiguousarray(ref_idx[i0:i1])
+    # ---- block-local workspace (row map at the top of the module) ----
+    W = np.zeros(N_ROWS * BLOCK)
+    cp = np.zeros((cpar.shape[0], BLOCK))
+    cs = np.zeros((cstate.shape[0], BLOCK))
+    cp[:, :nb] = cpar[:, i0:i1]
+    cs[:, :nb] = cstate[:, i0:i1]
+    for j in range(nb):
+        i = i0 + j
+        for r in range(9):
+            W[_PL + r * BLOCK + j] = plant[r, i]
+        for jt in range(2):
+            W[_TMAX + jt * BLOCK + j] = tau_max[jt, i]
+            W[_PHI + jt * BLOCK + j] = phi[jt, i]
+            W[_AC + (11 * jt + A_LAST_OUTSIDE) * BLOCK + j] = -1.0
+            for r in range(13):
+                W[_dp(r, jt) + j] = dpar[r, jt, i]
+        W[_Q1 + j] = x0[0, i]
+        W[_Q2 + j] = x0[1, i]
+        W[_W1 + j] = x0[2, i]
+        W[_W2 + j] = x0[3, i]
+        s1, c1 = sincos(x0[0, i])
+        s2, c2 = sincos(x0[1, i])
+        W[_S1 + j] = s1
+        W[_C1 + j] = c1
+        W[_S2 + j] = s2
+        W[_C2 + j] = c2
+    ridx = ref_idx[i0:i1]
     shared_ref = ref.shape[0] == 1
-    q1 = x0[0, i0:i1].copy()
-    q2 = x0[1, i0:i1].copy()
-    w1 = x0[2, i0:i1].copy()
-    w2 = x0[3, i0:i1].copy()
-    tau1 = np.zeros(nb)
-    tau2 = np.zeros(nb)
-    # sines and cosines of the measured state, shared by the law and RK4's first stage
-    ts1 = np.empty(nb)
-    tc1 = np.empty(nb)
-    ts2 = np.empty(nb)
-    tc2 = np.empty(nb)
-    out = np.empty((6, nb))  # tau_sw1, tau_sw2, s1, s2, est1, est2
-    rr = np.empty((6, nb))  # reference r1, r2, rd1, rd2, rdd1, rdd2
-    smp = np.empty((4, nb))  # e1, e2, |tau1 - tau1_prev|, |tau2 - tau2_prev|
-    da1 = np.empty(nb)  # disturbance at t
-    da2 = np.empty(nb)
-    dh1 = np.empty(nb)  # at t + h/2
-    dh2 = np.empty(nb)
-    dn1 = np.empty(nb)  # at t + h
-    dn2 = np.empty(nb)
-    rnd_n = np.full((2, 2, nb), -1, dtype=np.int64)
-    rnd_v = np.zeros((2, 2, nb))
-    zhp = np.zeros((4, 2, nb))  # high-pass filter state, 2 biquads x 2 delays
-    ac = np.zeros((11, 2, nb))
-    ac[A_LAST_OUTSIDE] = -1.0
+    rnd_n = np.full((2, 2, BLOCK), -1, dtype=np.int64)
     alive = np.ones(nb, dtype=np.bool_)
+    b = (sos[0, 0], sos[0, 1], sos[0, 2], sos[0, 4], sos[0, 5],
+         sos[1, 0], sos[1, 1], sos[1, 2], sos[1, 4], sos[1, 5])  # fmt: skip
+    q_lim = limits[0]
+    qd_lim = limits[1]
     n_rec = rec.shape[1]
-    _disturbance(0, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, da1, da2)
+    _disturbance(W, _DA1, 0, h, i0, nb, dtab, dtab_idx, seeds, dflags, rnd_n)
 
     for k in range(n_ctrl + 1):
         t = k * Tc
         after = 1.0 if k >= k_after else 0.0
         first = 1.0 if k > 0 else 0.0
-        # ---- reference of every arm at this sample (shared: one load, broadcast) ----
+        # ---- reference of every arm at this sample ----
         if shared_ref:
-            for c in range(6):
-                g = ref[0, k, c]
-                for j in range(nb):
-                    rr[c, j] = g
+            g0 = ref[0, k, 0]
+            g1 = ref[0, k, 1]
+            g2 = ref[0, k, 2]
+            g3 = ref[0, k, 3]
+            g4 = ref[0, k, 4]
+            g5 = ref[0, k, 5]
+            for j in range(nb):
+                W[_REF + j] = g0
+                W[_REF + BLOCK + j] = g1
+                W[_REF + 2 * BLOCK + j] = g2
+                W[_REF + 3 * BLOCK + j] = g3
+                W[_REF + 4 * BLOCK + j] = g4
+                W[_REF + 5 * BLOCK + j] = g5
         else:
             for j in range(nb):
                 ri = ridx[j]
                 for c in range(6):
-                    rr[c, j] = ref[ri, k, c]
-        # ---- controller, torque limits, metrics (vectorised over arms) ----
-        _control(nb, t, Tc, cp, cs, rr, tmax, q1, q2, w1, w2, ts1, tc1, ts2, tc2, tau1, tau2,
-                 out, smp)  # fmt: skip
-        _metrics(nb, t, after, first, tau1, tau2, out, smp, ph, ac, zhp, sos)
+                    W[_REF + c * BLOCK + j] = ref[ri, k, c]
+        # ---- controller, torque limits, metrics: one loop over arms ----
+        _control(W, cp, cs, nb, t, Tc, after, first, b)
         # ---- recording (decimated, on request) ----
         if n_rec > 0 and k % rec_stride == 0 and k // rec_stride < n_rec:
             kr = k // rec_stride
             for j in range(nb):
                 i = i0 + j
                 a1, a2 = accel(
-                    pl[0, j], pl[1, j], pl[2, j], pl[3, j], pl[4, j], pl[5, j], pl[6, j],
-                    pl[7, j], pl[8, j], tc1[j], ts2[j], tc2[j], tc1[j] * tc2[j] - ts1[j] * ts2[j],
-                    w1[j], w2[j], tau1[j] + da1[j], tau2[j] + da2[j],
+                    W[_PL + j], W[_PL + BLOCK + j], W[_PL + 2 * BLOCK + j],
+                    W[_PL + 3 * BLOCK + j], W[_PL + 4 * BLOCK + j], W[_PL + 5 * BLOCK + j],
+                    W[_PL + 6 * BLOCK + j], W[_PL + 7 * BLOCK + j], W[_PL + 8 * BLOCK + j],
+                    W[_C1 + j], W[_S2 + j], W[_C2 + j],
+                    W[_C1 + j] * W[_C2 + j] - W[_S1 + j] * W[_S2 + j], W[_W1 + j], W[_W2 + j],
+                    W[_TAU1 + j] + W[_DA1 + j], W[_TAU2 + j] + W[_DA2 + j],
                 )  # fmt: skip
-                rec[0, kr, i] = q1[j]
-                rec[1, kr, i] = q2[j]
-                rec[2, kr, i] = w1[j]
-                rec[3, kr, i] = w2[j]
+                rec[0, kr, i] = W[_Q1 + j]
+                rec[1, kr, i] = W[_Q2 + j]
+                rec[2, kr, i] = W[_W1 + j]
+                rec[3, kr, i] = W[_W2 + j]
                 rec[4, kr, i] = a1
                 rec[5, kr, i] = a2
-                rec[6, kr, i] = tau1[j]
-                rec[7, kr, i] = tau2[j]
+                rec[6, kr, i] = W[_TAU1 + j]
+                rec[7, kr, i] = W[_TAU2 + j]
                 for f in range(4):
-                    rec[8 + f, kr, i] = out[f, j]
-                rec[12, kr, i] = da1[j]
-                rec[13, kr, i] = da2[j]
-                rec[14, kr, i] = out[4, j]
-                rec[15, kr, i] = out[5, j]
+                    rec[8 + f, kr, i] = W[_OUT + f * BLOCK + j]
+                rec[12, kr, i] = W[_DA1 + j]
+                rec[13, kr, i] = W[_DA2 + j]
+                rec[14, kr, i] = W[_OUT + 4 * BLOCK + j]
+                rec[15, kr, i] = W[_OUT + 5 * BLOCK + j]
         if k == n_ctrl:
             break
         # ---- plant: n_sub RK4 steps with the torque held ----
         for sub in range(n_sub):
             m = 2 * (k * n_sub + sub)
-            _disturbance(m + 1, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, dh1, dh2)
-            _disturbance(m + 2, h, i0, nb, dtab, dtab_idx, dpar, seeds, dflags, rnd_n, rnd_v, dn1, dn2)
-            if sub > 0:
-                for j in range(nb):
-                    ts1[j], tc1[j] = sincos(q1[j])
-                    ts2[j], tc2[j] = sincos(q2[j])
-            _rk4(nb, h, pl, q1, q2, w1, w2, ts1, tc1, ts2, tc2, tau1, tau2,
-                 da1, da2, dh1, dh2, dn1, dn2)  # fmt: skip
-            for j in range(nb):
-                da1[j] = dn1[j]
-                da2[j] = dn2[j]
+            _disturbance(W, _DH1, m + 1, h, i0, nb, dtab, dtab_idx, seeds, dflags, rnd_n)
+            _disturbance(W, _DN1, m + 2, h, i0, nb, dtab, dtab_idx, seeds, dflags, rnd_n)
+            _rk4(W, nb, h)
         # ---- divergence: mark, keep the failing state, restart the arm at rest ----
         n_bad = 0
         for j in range(nb):
-            size = abs(q1[j]) + abs(q2[j])
-            rate = abs(w1[j]) + abs(w2[j])
-            n_bad += 0 if (size <= limits[0] and rate <= limits[1]) else 1
+            size = abs(W[_Q1 + j]) + abs(W[_Q2 + j])
+            rate = abs(W[_W1 + j]) + abs(W[_W2 + j])
+            n_bad += 0 if (size <= q_lim and rate <= qd_lim) else 1
         if n_bad > 0:
             t_next = (k + 1) * Tc
             for j in range(nb):
-                bad_f = not (np.isfinite(q1[j]) and np.isfinite(q2[j])
-                             and np.isfinite(w1[j]) and np.isfinite(w2[j]))  # fmt: skip
-                bad_l = (abs(q1[j]) > limits[0] or abs(q2[j]) > limits[0]
-                         or abs(w1[j]) > limits[1] or abs(w2[j]) > limits[1])  # fmt: skip
+                q1 = W[_Q1 + j]
+                q2 = W[_Q2 + j]
+                w1 = W[_W1 + j]
+                w2 = W[_W2 + j]
+                bad_f = not (np.isfinite(q1) and np.isfinite(q2)
+                             and np.isfinite(w1) and np.isfinite(w2))  # fmt: skip
+                bad_l = (abs(q1) > q_lim or abs(q2) > q_lim
+                         or abs(w1) > qd_lim or abs(w2) > qd_lim)  # fmt: skip
                 if bad_f or bad_l:
                     i = i0 + j
                     if alive[j]:
                         alive[j] = False
                         status[i] = NONFINITE if bad_f else LIMIT
                         fail[0, i] = t_next
-                        fail[1, i] = q1[j]
-                        fail[2, i] = q2[j]
-                        fail[3, i] = w1[j]
-                        fail[4, i] = w2[j]
-                    q1[j] = 0.0
-                    q2[j] = 0.0
-                    w1[j] = 0.0
-                    w2[j] = 0.0
+                        fail[1, i] = q1
+                        fail[2, i] = q2
+                        fail[3, i] = w1
+                        fail[4, i] = w2
+                    W[_Q1 + j] = 0.0
+                    W[_Q2 + j] = 0.0
+                    W[_W1 + j] = 0.0
+                    W[_W2 + j] = 0.0
+                    s0, c0 = sincos(0.0)
+                    W[_S1 + j] = s0
+                    W[_C1 + j] = c0
+                    W[_S2 + j] = s0
+                    W[_C2 + j] = c0
     for j in range(nb):
         i = i0 + j
         for r in range(11):
-            acc[r, 0, i] = ac[r, 0, j]
-            acc[r, 1, i] = ac[r, 1, j]
+            acc[r, 0, i] = W[_AC + r * BLOCK + j]
+            acc[r, 1, i] = W[_AC + (11 + r) * BLOCK + j]
         for r in range(cs.shape[0]):
             cstate[r, i] = cs[r, j]
-        x0[0, i] = q1[j]
-        x0[1, i] = q2[j]
-        x0[2, i] = w1[j]
-        x0[3, i] = w2[j]
-
-
-@njit(cache=True, error_model="numpy")
-def _control(nb, t, Tc, cp, cs, rr, tmax, q1, q2, w1, w2, ts1, tc1, ts2, tc2,
-             tau1, tau2, out, smp):  # fmt: skip
-    """Call the law for every arm of the block and clip its torque to the limits.
-
-    Writes the new torque to ``tau``, the law's other outputs to ``out`` and the samples
-    the metrics need (errors and torque increments) to ``smp``.
-    """
-    for j in range(nb):
-        x1 = q1[j]
-        x2 = q2[j]
-        s1, c1 = sincos(x1)
-        s2, c2 = sincos(x2)
-        ts1[j] = s1
-        tc1[j] = c1
-        ts2[j] = s2
-        tc2[j] = c2
-        r1 = rr[0, j]
-        r2 = rr[1, j]
-        u1, u2, sw1, sw2, sv1, sv2, e1, e2 = control_law(
-            cp, cs, j, t, Tc, x1, x2, w1[j], w2[j], s1, c1, s2, c2,
-            s1 * c2 + c1 * s2, c1 * c2 - s1 * s2, r1, r2, rr[2, j], rr[3, j], rr[4, j], rr[5, j],
-        )  # fmt: skip
-        m1 = tmax[0, j]
-        m2 = tmax[1, j]
-        u1 = m1 if u1 > m1 else (-m1 if u1 < -m1 else u1)
-        u2 = m2 if u2 > m2 else (-m2 if u2 < -m2 else u2)
-        out[0, j] = sw1
-        out[1, j] = sw2
-        out[2, j] = sv1
-        out[3, j] = sv2
-        out[4, j] = e1
-        out[5, j] = e2
-        smp[0, j] = r1 - x1
-        smp[1, j] = r2 - x2
-        smp[2, j] = abs(u1 - tau1[j])
-        smp[3, j] = abs(u2 - tau2[j])
-        tau1[j] = u1
-        tau2[j] = u2
-
-
-@njit(cache=True, error_model="numpy")
-def _metrics(nb, t, after, first, tau1, tau2, out, smp, ph, ac, zhp, sos):
-    """Accumulate the metrics of one sample (rows of ``ACC_FIELDS``).
-
-    Split into short loops over arms: each touches few arrays, so that LLVM's runtime
-    alias checks stay within its limits and every loop vectorises.
-    """
-    for jt in range(2):
-        e = smp[jt]
-        for j in range(nb):
-            x = e[j]
-            ae = abs(x)
-            ac[A_SUM_E2, jt, j] += x * x
-            ac[A_SUM_E2_AFTER, jt, j] += after * x * x
-            ac[A_SUM_ABS_E, jt, j] += ae
-            ac[A_SUM_T_ABS_E, jt, j] += t * ae
-        for j in range(nb):
-            ae = abs(e[j])
-            ac[A_MAX_E, jt, j] = max(ac[A_MAX_E, jt, j], ae)
-            ac[A_MAX_E_AFTER, jt, j] = max(ac[A_MAX_E_AFTER, jt, j], after * ae)
-        u = tau1 if jt == 0 else tau2
-        du = smp[2 + jt]
-        for j in range(nb):
-            ac[A_SUM_TAU2, jt, j] += u[j] * u[j]
-            ac[A_PEAK_TAU, jt, j] = max(ac[A_PEAK_TAU, jt, j], abs(u[j]))
-            ac[A_SUM_DTAU, jt, j] += first * du[j]
-        sv = out[2 + jt]
-        for j in range(nb):
-            lo = ac[A_LAST_OUTSIDE, jt, j]
-            ac[A_LAST_OUTSIDE, jt, j] = t if abs(sv[j]) > ph[jt, j] else lo
-        # 4th-order Butterworth high-pass: two biquads in transposed direct form II
-        z0 = zhp[0, jt]
-        z1 = zhp[1, jt]
-        z2 = zhp[2, jt]
-        z3 = zhp[3, jt]
-        hp = ac[A_SUM_HP2, jt]
-        for j in range(nb):
-            x = u[j]
-            y = sos[0, 0] * x + z0[j]
-            z0[j] = sos[0, 1] * x - sos[0, 4] * y + z1[j]
-            z1[j] = sos[0, 2] * x - sos[0, 5] * y
-            y2 = sos[1, 0] * y + z2[j]
-            z2[j] = sos[1, 1] * y - sos[1, 4] * y2 + z3[j]
-            z3[j] = sos[1, 2] * y - sos[1, 5] * y2
-            hp[j] += y2 * y2
-
-
-@njit(cache=True, error_model="numpy")
-def _rk4(nb, h, pl, q1, q2, w1, w2, ts1, tc1, ts2, tc2, tau1, tau2,
-         da1, da2, dh1, dh2, dn1, dn2):  # fmt: skip
-    """One classical RK4 step of ``h`` s for every arm of the block, torque held."""
-    hh = 0.5 * h
-    h6 = h / 6.0
-    for j in range(nb):
-        pa1 = pl[0, j]
-        pa2 = pl[1, j]
-        pa3 = pl[2, j]
-        pg1 = pl[3, j]
-        pg2 = pl[4, j]
-        pb1 = pl[5, j]
-        pb2 = pl[6, j]
-        pf1 = pl[7, j]
-        pf2 = pl[8, j]
-        x1 = q1[j]
-        x2 = q2[j]
-        v1 = w1[j]
-        v2 = w2[j]
-        s1 = ts1[j]
-        c1 = tc1[j]
-        s2 = ts2[j]
-        c2 = tc2[j]
-        # stage 1
-        k1a, k1b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                         c1, s2, c2, c1 * c2 - s1 * s2, v1, v2,
-                         tau1[j] + da1[j], tau2[j] + da2[j])  # fmt: skip
-        # stage 2
-        u1 = v1 + hh * k1a
-        u2 = v2 + hh * k1b
-        s1, c1 = sincos(x1 + hh * v1)
-        s2, c2 = sincos(x2 + hh * v2)
-        k2a, k2b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                         c1, s2, c2, c1 * c2 - s1 * s2, u1, u2,
-                         tau1[j] + dh1[j], tau2[j] + dh2[j])  # fmt: skip
-        # stage 3
-        z1 = v1 + hh * k2a
-        z2 = v2 + hh * k2b
-        s1, c1 = sincos(x1 + hh * u1)
-        s2, c2 = sincos(x2 + hh * u2)
-        k3a, k3b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                         c1, s2, c2, c1 * c2 - s1 * s2, z1, z2,
-                         tau1[j] + dh1[j], tau2[j] + dh2[j])  # fmt: skip
-        # stage 4
-        p1 = v1 + h * k3a
-        p2 = v2 + h * k3b
-        s1, c1 = sincos(x1 + h * z1)
-        s2, c2 = sincos(x2 + h * z2)
-        k4a, k4b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                         c1, s2, c2, c1 * c2 - s1 * s2, p1, p2,
-                         tau1[j] + dn1[j], tau2[j] + dn2[j])  # fmt: skip
-        q1[j] = x1 + h6 * (v1 + 2.0 * (u1 + z1) + p1)
-        q2[j] = x2 + h6 * (v2 + 2.0 * (u2 + z2) + p2)
-        w1[j] = v1 + h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
-        w2[j] = v2 + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
+        x0[0, i] = W[_Q1 + j]
+        x0[1, i] = W[_Q2 + j]
+        x0[2, i] = W[_W1 + j]
+        x0[3, i] = W[_W2 + j]
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

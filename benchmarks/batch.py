@@ -1,0 +1,203 @@
+"""Throughput of the batched engine (issue 4): arm-steps per second for N arms.
+
+One arm-step is one RK4 step of one arm with its controller (metrics accumulated in the
+loop).  Prints, timed in this run on this machine:
+
+* armlab's batch loop for the thesis SMC at N = 1,000, 10,000 and 100,000 (float64);
+* a straightforward per-arm numba kernel (one arm's whole time loop per ``prange``
+  iteration, libm sin/cos, no metrics) at the same N, and the ratio;
+* the time to first result including compilation, with an empty and with a warm cache;
+* the throughput of every registered controller at N = 10,000.
+
+    python benchmarks/batch.py [--t-final 0.2] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from armlab.control import available, make_controller
+from armlab.errors import SamplingWarning
+from armlab.model import TwoLinkArm
+from armlab.sim import Run, SimConfig, simulate_batch
+from armlab.trajectory import THESIS_SLOW
+
+
+@njit(cache=True, error_model="numpy")
+def _plant(M1, q1, q2, w1, w2, tau1, tau2):  # pragma: no cover - benchmark baseline
+    """Thesis arm with link-1 mass ``M1``: (qd, qdd) under torque ``tau``; libm sin/cos."""
+    m2, l1, l2, g = 0.5, 1.0, 0.8, 9.8
+    c2 = math.cos(q2)
+    s2 = math.sin(q2)
+    c1 = math.cos(q1)
+    c12 = math.cos(q1 + q2)
+    p11 = (M1 + m2) * l1 * l1 + m2 * l2 * l2 + 2 * m2 * l1 * l2 * c2
+    p12 = m2 * l2 * l2 + m2 * l1 * l2 * c2
+    m22 = m2 * l2 * l2
+    ph = m2 * l1 * l2 * s2
+    u1 = tau1 + ph * w2 * (2 * w1 + w2) - g * ((M1 + m2) * l1 * c1 + m2 * l2 * c12)
+    u2 = tau2 - ph * w1 * w1 - g * m2 * l2 * c12
+    det = p11 * m22 - p12 * p12
+    return w1, w2, (m22 * u1 - p12 * u2) / det, (p11 * u2 - p12 * u1) / det
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def straightforward(m1, n_steps, h, out):  # pragma: no cover - benchmark baseline
+    """The obvious kernel: per arm, its own time loop; thesis SMC, RK4, libm sin/cos."""
+    m2, l1, l2, g = 0.5, 1.0, 0.8, 9.8
+    K1, K2, lam, phi = 24.0, 19.0, 4.0, 0.1
+    for i in prange(m1.size):
+        q1 = q2 = w1 = w2 = 0.0
+        err = 0.0
+        for k in range(n_steps):
+            t = k * h
+            r1 = 0.2 + 0.3 * math.cos(t)
+            r2 = 0.2 - 0.4 * math.sin(t)
+            rd1 = -0.3 * math.sin(t)
+            rd2 = -0.4 * math.cos(t)
+            rdd1 = -0.3 * math.cos(t)
+            rdd2 = 0.4 * math.sin(t)
+            # controller on the nominal arm (m1 = 0.7)
+            c2 = math.cos(q2)
+            s2 = math.sin(q2)
+            c1 = math.cos(q1)
+            c12 = math.cos(q1 + q2)
+            m11 = 1.2 * l1 * l1 + m2 * l2 * l2 + 2 * m2 * l1 * l2 * c2
+            m12 = m2 * l2 * l2 + m2 * l1 * l2 * c2
+            m22 = m2 * l2 * l2
+            hh = m2 * l1 * l2 * s2
+            e1, e2, ed1, ed2 = r1 - q1, r2 - q2, rd1 - w1, rd2 - w2
+            a1, a2 = rdd1 + lam * ed1, rdd2 + lam * ed2
+            sv1, sv2 = (ed1 + lam * e1) / phi, (ed2 + lam * e2) / phi
+            tau1 = (
+                m11 * a1
+                + m12 * a2
+                - hh * w2 * (2 * w1 + w2)
+                + g * (1.2 * l1 * c1 + m2 * l2 * c12)
+                + K1 * min(max(sv1, -1.0), 1.0)
+            )
+            tau2 = (
+                m12 * a1
+                + m22 * a2
+                + hh * w1 * w1
+                + g * m2 * l2 * c12
+                + K2 * min(max(sv2, -1.0), 1.0)
+            )
+            err += e1 * e1
+            # plant RK4 (its own m1)
+            M1 = m1[i]
+            k1 = _plant(M1, q1, q2, w1, w2, tau1, tau2)
+            k2 = _plant(
+                M1,
+                q1 + 0.5 * h * k1[0],
+                q2 + 0.5 * h * k1[1],
+                w1 + 0.5 * h * k1[2],
+                w2 + 0.5 * h * k1[3],
+                tau1,
+                tau2,
+            )
+            k3 = _plant(
+                M1,
+                q1 + 0.5 * h * k2[0],
+                q2 + 0.5 * h * k2[1],
+                w1 + 0.5 * h * k2[2],
+                w2 + 0.5 * h * k2[3],
+                tau1,
+                tau2,
+            )
+            k4 = _plant(
+                M1, q1 + h * k3[0], q2 + h * k3[1], w1 + h * k3[2], w2 + h * k3[3], tau1, tau2
+            )
+            q1 += h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+            q2 += h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+            w1 += h / 6 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
+            w2 += h / 6 * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3])
+        out[i] = math.sqrt(err / n_steps)  # fmt: skip
+
+
+def runs_for(n: int, controller) -> list[Run]:
+    m1 = np.linspace(0.5, 1.5, n)
+    return [Run(plant=TwoLinkArm(m1=float(m)), controller=controller, reference=THESIS_SLOW)
+            for m in m1]  # fmt: skip
+
+
+def time_batch(runs, cfg) -> float:
+    t0 = time.perf_counter()
+    simulate_batch(runs, cfg, warn=False)
+    return time.perf_counter() - t0
+
+
+FIRST = (
+    "import time; t0 = time.perf_counter(); "
+    "from armlab.sim import Run, SimConfig, simulate_batch; "
+    "from armlab.control import make_controller; from armlab.trajectory import THESIS_SLOW; "
+    "simulate_batch([Run(controller=make_controller('smc'), reference=THESIS_SLOW)] * 1000, "
+    "SimConfig(t_final=0.2, transient=0.0)); print(time.perf_counter() - t0)"
+)
+
+
+def first_result(cache: str | None) -> float:
+    env = dict(os.environ)
+    if cache:
+        env["ARMLAB_CACHE_DIR"] = cache
+        env["NUMBA_CACHE_DIR"] = cache
+    out = subprocess.run([sys.executable, "-c", FIRST], capture_output=True, text=True,
+                         check=True, env=env)  # fmt: skip
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--t-final", type=float, default=0.2, help="simulated seconds per run")
+    ap.add_argument("--quick", action="store_true", help="N up to 10,000 only")
+    args = ap.parse_args()
+    warnings.simplefilter("ignore", SamplingWarning)
+    cfg = SimConfig(t_final=args.t_final, transient=0.0)
+    steps = cfg.n_ctrl * cfg.n_sub
+    smc = make_controller("smc")
+    print(f"machine: {os.cpu_count()} cores, numba {numba.__version__}, "
+          f"{numba.get_num_threads()} threads; run = {args.t_final:g} s at dt = {cfg.dt:g} s "
+          f"({steps} arm-steps per arm)")  # fmt: skip
+    simulate_batch(runs_for(8, smc), cfg, warn=False)
+    straightforward(np.full(4, 0.7), 10, cfg.dt, np.empty(4))
+    print(f"{'N':>8s} {'armlab arm-steps/s':>20s} {'straightforward':>16s} {'ratio':>7s}")
+    for n in (1_000, 10_000) if args.quick else (1_000, 10_000, 100_000):
+        runs = runs_for(n, smc)
+        t_arm = min(time_batch(runs, cfg) for _ in range(2))
+        m1 = np.linspace(0.5, 1.5, n)
+        out = np.empty(n)
+        t0 = time.perf_counter()
+        straightforward(m1, steps, cfg.dt, out)
+        t_sf = time.perf_counter() - t0
+        r_arm, r_sf = n * steps / t_arm, n * steps / t_sf
+        print(f"{n:8d} {r_arm:20.4g} {r_sf:16.4g} {r_arm / r_sf:6.2f}x")
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cold = first_result(tmp)
+        warm = first_result(tmp)
+    print(f"time to first result (N = 1000, import + compile + run): empty cache {cold:.1f} s, "
+          f"warm cache {warm:.1f} s")  # fmt: skip
+
+    print(f"\n{'controller':18s} {'arm-steps/s at N = 10,000':>26s}")
+    for name in available():
+        ctrl = make_controller(name)
+        runs = [Run(controller=ctrl, reference=THESIS_SLOW)] * 10_000
+        simulate_batch(runs[:8], cfg, warn=False)
+        t = min(time_batch(runs, cfg) for _ in range(2))
+        print(f"{name:18s} {10_000 * steps / t:26.4g}")
+    print("float32: not offered (the loop is float64 only)")
+
+
+if __name__ == "__main__":
+    main()

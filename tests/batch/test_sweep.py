@@ -1,0 +1,232 @@
+"""Sweeps in process: table, metadata, summary, replay, chunking, resume after losses."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from armlab.batch import ResumeError, load_study, make_plan, run_sweep, wilson_interval
+from armlab.batch.sweep import RunBuilder, _build, same_run
+from tests.batch.conftest import SMALL, assert_same_rows, read_rows, write_study
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def reference_sweep(tmp_path_factory):
+    """The small study run once, uninterrupted, in process."""
+    folder = tmp_path_factory.mktemp("ref")
+    study = write_study(folder)
+    out = folder / "out"
+    path = run_sweep(study, out, progress=False)
+    return study, out, read_rows(path)
+
+
+def test_table_rows_and_metadata(reference_sweep):
+    study, out, table = reference_sweep
+    assert table.num_rows == 12
+    assert table.column("index").to_pylist() == list(range(12))
+    names = table.column_names
+    for c in (
+        "plant.m1",
+        "amplitude",
+        "disturbance.d1.low",
+        "disturbance.d1.high",
+        "controller.K_1",
+        "controller.K_2",
+        "seed",
+        "rms_error_after_1",
+        "max_error_after_2",
+        "status",
+        "fail_time",
+        "success",
+        "error",
+    ):
+        assert c in names, c
+    st, _ = load_study(study)
+    for i in range(12):
+        values, _ = st.realise(i)
+        row = table.slice(i, 1).to_pylist()[0]
+        assert row["plant.m1"] == values["plant.m1"]
+        assert row["seed"] == values["seed"]
+        assert [row["controller.K_1"], row["controller.K_2"]] == values["controller.K"]
+        assert row["disturbance.d1.low"] == -values["amplitude"]
+    meta = pq.read_schema(out / "runs.parquet").metadata
+    assert meta[b"armlab.version"].decode() == __import__("armlab").__version__
+    assert b'base = "thesis_dist3"' in meta[b"armlab.study_toml"]
+    assert json.loads(meta[b"armlab.study_json"])["chunk_size"] == 5
+    status = table.column("status").to_numpy()
+    assert set(status) <= {0, 1, 2}
+    assert sorted(p.name for p in (out / "chunks").glob("*.parquet")) == [
+        "chunk_00000.parquet",
+        "chunk_00001.parquet",
+        "chunk_00002.parquet",
+    ]
+
+
+def test_summary_files(reference_sweep):
+    _, out, table = reference_sweep
+    s = json.loads((out / "summary.json").read_text())
+    ok = table.column("success").to_numpy()
+    assert s["n_runs"] == 12 and s["success"]["n_success"] == int(ok.sum())
+    lo, hi = wilson_interval(int(ok.sum()), 12)
+    assert s["success"]["ci95"] == pytest.approx([lo, hi])
+    assert "max_error_after < 0.05" in s["success"]["criterion"]
+    md = (out / "summary.md").read_text()
+    assert "Wilson 95 %" in md and "armlab simulate" in md
+    for f in ("robustness_map.png", "success_rate.png", "histograms.png"):
+        assert (out / f).stat().st_size > 1000, f
+        assert f in s["figures"]
+    assert len(s["worst"]) == 3
+    assert s["throughput"]["runs_per_s"] > 0 and s["throughput"]["arm_steps_per_s"] > 0
+
+
+def test_worst_runs_replay_alone(reference_sweep):
+    """A worst run's scenario file, simulated alone, gives the metrics of its row."""
+    from armlab.scenarios import load_scenario
+    from armlab.sim import simulate_batch
+
+    _, out, table = reference_sweep
+    s = json.loads((out / "summary.json").read_text())
+    rows = table.to_pylist()
+    errs = [max(r["max_error_after_1"], r["max_error_after_2"]) for r in rows]
+    assert s["worst"][0]["index"] == int(np.argmax(errs))
+    for w in s["worst"]:
+        path = Path(w["scenario"])
+        assert w["replay"].startswith(f"armlab simulate {path}")
+        sc = load_scenario(path)
+        res = simulate_batch([sc.to_run()], sc.sim_config(), warn=False)
+        row = rows[w["index"]]
+        assert res.metrics["max_error_after"][0, 0] == row["max_error_after_1"]
+        assert res.metrics["rms_error"][0, 1] == row["rms_error_2"]
+        assert res.metrics["peak_torque"][0, 0] == row["peak_torque_1"]
+
+
+def test_rows_do_not_depend_on_chunking(tmp_path, reference_sweep):
+    _, _, ref = reference_sweep
+    study = write_study(tmp_path, SMALL.replace("chunk_size = 5", "chunk_size = 2"))
+    table = read_rows(run_sweep(study, tmp_path / "out", progress=False, threads=1))
+    assert_same_rows(table, ref)
+
+
+def test_fast_builder_equals_scenario_path(small_study):
+    st, text = load_study(small_study)
+    plan = make_plan(st, text, small_study)
+    assert plan.fast
+    fast = _build(plan, 0, 12)[0]
+    slow = RunBuilder(plan.base, st)
+    for i, run in enumerate(fast):
+        assert same_run(run, slow.slow(st.realise(i)[1]))
+
+
+def test_invalid_draws_become_rows(tmp_path):
+    """A random draw the scenario rejects (negative mass) is a row with status 3."""
+    study = write_study(
+        tmp_path,
+        """
+        base = "thesis_slow_sat"
+        root_seed = 1
+        n_samples = 20
+        chunk_size = 8
+        [overrides]
+        "sim.t_final" = 0.2
+        "sim.transient" = 0.1
+        "sim.dt" = 2e-4
+        "sim.control_rate" = 5000.0
+        [[random]]
+        path = "plant.m2"
+        distribution = "normal"
+        mean = 0.3
+        std = 0.3
+    """,
+    )
+    st, _ = load_study(study)
+    m2 = np.array([st.realise(i)[0]["plant.m2"] for i in range(20)])
+    assert m2[0] > 0 and m2[-1] > 0 and (m2 <= 0).any()  # the plan checks runs 0 and 19
+    table = read_rows(run_sweep(study, tmp_path / "out", progress=False))
+    status = table.column("status").to_numpy()
+    np.testing.assert_array_equal(status == 3, m2 <= 0)
+    err = table.column("error").to_pylist()
+    assert all(("plant.m2" in e) == (m <= 0) for e, m in zip(err, m2, strict=True))
+    assert np.isnan(table.column("rms_error_1").to_numpy()[m2 <= 0]).all()
+    assert not table.column("success").to_numpy()[m2 <= 0].any()
+
+
+def test_resume_after_lost_chunks(tmp_path, reference_sweep):
+    study, ref_out, ref = reference_sweep
+    out = tmp_path / "out"
+    shutil.copytree(ref_out, out)
+    (out / "chunks" / "chunk_00001.parquet").unlink()
+    (out / "chunks" / "chunk_00002.parquet").write_bytes(b"half a file")  # corrupt
+    (out / "chunks" / ".chunk_00000.parquet.123.tmp").write_bytes(b"left by a crash")
+    (out / "runs.parquet").unlink()
+    done: list[int] = []
+    table = read_rows(run_sweep(study, out, resume=True, progress=False, on_chunk=done.append))
+    assert sorted(done) == [1, 2]  # only the missing and the unreadable chunk ran again
+    assert_same_rows(table, ref)
+    # the very same file as the uninterrupted sweep's
+    assert (out / "runs.parquet").read_bytes() == (ref_out / "runs.parquet").read_bytes()
+    assert not list((out / "chunks").glob(".*tmp"))
+    # resuming a complete sweep runs nothing and gives the same table
+    done.clear()
+    assert_same_rows(
+        read_rows(run_sweep(study, out, resume=True, progress=False, on_chunk=done.append)), ref
+    )
+    assert done == []
+
+
+def test_resume_refuses_another_study(tmp_path, reference_sweep):
+    study, ref_out, _ = reference_sweep
+    out = tmp_path / "out"
+    shutil.copytree(ref_out, out)
+    other = write_study(tmp_path, SMALL.replace("root_seed = 7", "root_seed = 8"), "other.toml")
+    with pytest.raises(ResumeError, match="another study"):
+        run_sweep(other, out, resume=True, progress=False)
+    with pytest.raises(ResumeError, match="--resume"):
+        run_sweep(study, out, progress=False)
+    # the name, description and [summary] do not change a row: resuming after editing is fine
+    edited = write_study(tmp_path, SMALL.replace("worst = 3", "worst = 1"), "edited.toml")
+    done: list[int] = []
+    run_sweep(edited, out, resume=True, progress=False, on_chunk=done.append)
+    assert done == [] and len(json.loads((out / "summary.json").read_text())["worst"]) == 1
+
+
+KILL_SCRIPT = """
+import os, signal, sys
+from pathlib import Path
+from armlab.batch import run_sweep
+
+def on_chunk(c):
+    if c == 1:
+        os.kill(os.getpid(), signal.SIGKILL)   # dies with chunks 2.. not yet written
+
+run_sweep(Path(sys.argv[1]), Path(sys.argv[2]), progress=False, threads=1, on_chunk=on_chunk)
+"""
+
+
+def test_resume_after_kill(tmp_path, reference_sweep):
+    study, ref_out, ref = reference_sweep
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    proc = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(KILL_SCRIPT), str(study), str(out)],
+        env=env,
+        capture_output=True,
+        timeout=120,
+    )
+    assert proc.returncode == -9, proc.stderr.decode()[-2000:]
+    chunks = sorted(p.name for p in (out / "chunks").glob("chunk_*.parquet"))
+    assert chunks == ["chunk_00000.parquet", "chunk_00001.parquet"]
+    assert not (out / "runs.parquet").exists()
+    table = read_rows(run_sweep(study, out, resume=True, progress=False))
+    assert_same_rows(table, ref)
+    assert (out / "runs.parquet").read_bytes() == (ref_out / "runs.parquet").read_bytes()

@@ -1,0 +1,173 @@
+"""The ``armlab`` command end to end: files in, files out, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from armlab.cli import app, main
+from armlab.scenarios import THESIS_CASES, builtin_names, load_scenario, parse_scenario
+
+REQUIRED_COLUMNS = ["t", "q1", "q2", "qd1", "qd2", "q1_ref", "q2_ref", "tau1", "tau2",
+                    "d1", "d2", "s1", "s2"]  # fmt: skip
+
+runner = CliRunner()
+
+
+def invoke(*args: str):
+    return runner.invoke(app, list(args), catch_exceptions=False)
+
+
+def test_main_is_the_entry_point():
+    assert callable(main)
+
+
+def test_help_lists_the_commands():
+    res = invoke("--help")
+    assert res.exit_code == 0
+    for cmd in ("scenarios", "show", "simulate", "animate", "reproduce", "compare", "sweep"):
+        assert cmd in res.stdout
+
+
+def test_scenarios_lists_every_builtin():
+    res = invoke("scenarios")
+    assert res.exit_code == 0
+    for name in builtin_names():
+        assert name in res.stdout
+
+
+def test_show_prints_toml_to_copy(tmp_path):
+    res = invoke("show", "thesis_dist3")
+    assert res.exit_code == 0
+    assert res.stdout.startswith("# Thesis sec. 6.3.2")
+    assert parse_scenario(res.stdout) == load_scenario("thesis_dist3")
+    res = invoke("show", "--resolved", "thesis_fast")
+    assert res.exit_code == 0
+    data = tomllib.loads(res.stdout)
+    assert data["plant"]["m1"] == 0.7 and data["sim"]["control_rate"] == 1e4
+    f = tmp_path / "copy.toml"
+    f.write_text(res.stdout)
+    assert load_scenario(f) == load_scenario("thesis_fast")
+
+
+def test_simulate_writes_every_file(tmp_path):
+    out = tmp_path / "run"
+    res = invoke("simulate", "thesis_dist1", "--out", str(out), "--t-final", "1", "--svg")
+    assert res.exit_code == 0, res.output
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["metrics.json", "plot.png", "plot.svg", "scenario.toml", "timeseries.csv"]
+    df = pd.read_csv(out / "timeseries.csv")
+    assert set(REQUIRED_COLUMNS) <= set(df.columns)
+    assert len(df) == 1 * 10_000 + 1
+    assert df["d1"].abs().max() > 0 and (df["d2"] == 8.0).all()
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["scenario"] == "thesis_dist1"
+    assert len(doc["metrics"]["max_error_after"]) == 2
+    assert doc["units"]["peak_torque"] == "N m"
+    sc = load_scenario(out / "scenario.toml")
+    assert sc.sim.t_final == 1.0 and sc.sim.transient == 0.5
+    assert sc.disturbance.d2 == 8.0
+    assert (out / "plot.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_simulate_with_set_and_control_rate(tmp_path):
+    out = tmp_path / "run"
+    res = invoke("simulate", "thesis_slow_sat", "--out", str(out), "--t-final", "0.5",
+                 "--control-rate", "1000", "--set", "plant.m1=1.2", "--set",
+                 "controller.switch=tanh", "-q")  # fmt: skip
+    assert res.exit_code == 0, res.output
+    sc = load_scenario(out / "scenario.toml")
+    assert sc.plant.m1 == 1.2 and sc.controller.params["switch"] == "tanh"
+    assert sc.sim.control_rate == 1000.0
+    assert len(pd.read_csv(out / "timeseries.csv")) == 501
+
+
+def test_sampling_warning_is_one_line(tmp_path):
+    res = invoke("simulate", "thesis_dist1", "--out", str(tmp_path), "--t-final", "0.5",
+                 "--control-rate", "1000", "-q")  # fmt: skip
+    assert res.exit_code == 0
+    lines = [x for x in res.stderr.splitlines() if x.startswith("warning:")]
+    assert len(lines) == 1 and "control period 0.001 s" in lines[0]
+
+
+@pytest.mark.parametrize(
+    ("content", "words"),
+    [
+        ("[controller]\nK = [24]\n", ["`controller.K`", "[24]", "2 entries"]),
+        ("[plant]\nmass = 1\n", ["`plant.mass`", "unknown key"]),
+        ("[reference]\nkind = 'spline'\n", ["`reference.kind`", '"spline"']),
+        ("[disturbance]\nd1 = '8*sin(t'\n", ["`disturbance.d1`", "syntax"]),
+        ("[plant\n", ["not valid TOML"]),
+    ],
+)
+def test_bad_file_exits_2_with_one_line(tmp_path, content, words):
+    f = tmp_path / "bad.toml"
+    f.write_text(content)
+    out = tmp_path / "out"
+    res = invoke("simulate", str(f), "--out", str(out))
+    assert res.exit_code == 2
+    err = res.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {f}")
+    for w in words:
+        assert w in err[0]
+    assert "Traceback" not in res.output
+    assert not out.exists()  # nothing written for a bad file
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["simulate", "no_such_case", "--out", "x"],
+        ["simulate", "missing.toml", "--out", "x"],
+        ["simulate", "thesis_fast", "--out", "x", "--set", "plant.m1=-1"],
+        ["simulate", "thesis_fast", "--out", "x", "--set", "plant.m1"],
+        ["simulate", "thesis_fast", "--out", "x", "--control-rate", "3000"],
+        ["show", "no_such_case"],
+        ["animate", "thesis_fast", "--out", "x.gif", "--fps", "0"],
+        ["sweep", "missing_study.toml", "--out", "x"],
+    ],
+)
+def test_user_errors_exit_2(tmp_path, monkeypatch, args):
+    monkeypatch.chdir(tmp_path)
+    res = invoke(*args)
+    assert res.exit_code == 2, res.output
+    err = res.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ")
+    assert "Traceback" not in res.output
+
+
+def test_animate_writes_a_gif(tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "anim" / "arm.gif"
+    res = invoke("animate", "thesis_fast", "--out", str(out), "--fps", "10",
+                 "--duration-s", "1.5", "--size", "200")  # fmt: skip
+    assert res.exit_code == 0, res.output
+    with Image.open(out) as im:
+        assert im.format == "GIF" and im.size == (200, 200)
+        assert im.n_frames == 16
+    assert [p.name for p in out.parent.iterdir()] == ["arm.gif"]
+
+
+def test_console_script_bad_file_has_no_traceback(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text("[controller]\nK = [24]\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "armlab.cli", "simulate", str(f), "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0
+    assert "`controller.K`" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_thesis_cases_are_builtin():
+    assert set(THESIS_CASES) <= set(builtin_names())
+    assert Path(load_scenario("thesis_fast").name) == Path("thesis_fast")
