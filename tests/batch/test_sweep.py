@@ -111,6 +111,17 @@ def test_worst_runs_replay_alone(reference_sweep):
         assert res.metrics["peak_torque"][0, 0] == row["peak_torque_1"]
 
 
+def test_any_run_replays_from_the_folder(reference_sweep):
+    from armlab.batch import load_plan
+    from armlab.sim import simulate_batch
+
+    _, out, table = reference_sweep
+    plan = load_plan(out)
+    sc = plan.scenario(7)
+    res = simulate_batch([sc.to_run()], sc.sim_config(), warn=False)
+    assert res.metrics["iae"][0, 1] == table.column("iae_2")[7].as_py()
+
+
 def test_rows_do_not_depend_on_chunking(tmp_path, reference_sweep):
     _, _, ref = reference_sweep
     study = write_study(tmp_path, SMALL.replace("chunk_size = 5", "chunk_size = 2"))

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from armlab.batch.study import GridAxis, RandomVar, Study, load_study, parse_study
 from armlab.batch.summary import wilson_interval, write_summary
-from armlab.batch.sweep import Plan, ResumeError, make_plan, run_chunk, run_sweep
+from armlab.batch.sweep import Plan, ResumeError, load_plan, make_plan, run_chunk, run_sweep
 
 __all__ = [
     "GridAxis",
@@ -29,6 +29,7 @@ __all__ = [
     "ResumeError",
     "Study",
     "example_path",
+    "load_plan",
     "load_study",
     "make_plan",
     "parse_study",

@@ -34,7 +34,7 @@ import numpy as np
 from armlab.batch.study import RandomVar, Study, load_study
 from armlab.errors import ArmlabError, ScenarioError
 
-__all__ = ["Plan", "ResumeError", "make_plan", "run_chunk", "run_sweep"]
+__all__ = ["Plan", "ResumeError", "load_plan", "make_plan", "run_chunk", "run_sweep"]
 
 #: Status code of a run whose realised scenario is invalid (e.g. a normal draw of a
 #: negative mass); codes 0-2 are the loop's (success, non-finite, beyond the limits).
@@ -836,7 +836,7 @@ def run_sweep(
                     saved(c, t)
     finally:
         bar.close()
-    elapsed, rps, sps = bar.rates()
+    _, rps, sps = bar.rates()
     table = combine(plan, out)
     from armlab.batch.summary import write_summary
 
@@ -878,12 +878,19 @@ def _print_summary(summary: dict[str, Any], out: Path) -> None:
     c.print(f"results: {out / RUNS}, summary: {out / 'summary.md'}")
 
 
-def load_plan_from_out(out: Path) -> Plan:  # pragma: no cover - convenience
-    """Plan of the sweep in ``out`` from the study text stored in its manifest."""
-    man = json.loads((Path(out) / MANIFEST).read_text(encoding="utf-8"))
+def load_plan(out: Path) -> Plan:
+    """The plan of the sweep in folder ``out``, from the study text in its manifest.
+
+    ``load_plan(out).scenario(index)`` is the realised scenario of any run (``.to_toml()``
+    writes it as a file for ``armlab simulate``).
+    """
     import tomllib
 
     from armlab.batch.study import parse_study
 
+    try:
+        man = json.loads((Path(out) / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        raise ResumeError(f"{out} is not a sweep folder ({MANIFEST}: {e})") from None
     st = parse_study(tomllib.loads(man["study_toml"]), repr(man["study_file"]))
     return make_plan(st, man["study_toml"], man["study_file"])

@@ -427,12 +427,13 @@ class Scenario(BaseModel):
             inv.path = ("controller", *inv.path)
             raise
         ref = self.to_reference()
-        # a Cartesian path may leave the workspace: find out now, on a coarse time grid
-        t = np.linspace(0.0, float(self.sim.t_final), 2001)
-        try:
-            ref.evaluate(t)
-        except (ArmlabError, ValueError) as exc:
-            raise _Invalid(("reference",), str(exc)) from None
+        if self.reference.get("kind") == "cartesian":
+            # a tip path may leave the workspace: find out now, on a coarse time grid
+            t = np.linspace(0.0, float(self.sim.t_final), 2001)
+            try:
+                ref.evaluate(t)
+            except (ArmlabError, ValueError) as exc:
+                raise _Invalid(("reference",), str(exc)) from None
         return self
 
     # ---------------------------------------------------------------- building
