@@ -110,8 +110,7 @@ class PID(Controller):
         object.__setattr__(self, "tau_max", tm)
         if self.anti_windup not in ANTI_WINDUP:
             raise ParameterError(
-                f"`anti_windup` must be one of {', '.join(ANTI_WINDUP)}, "
-                f"got {self.anti_windup!r}"
+                f"`anti_windup` must be one of {', '.join(ANTI_WINDUP)}, got {self.anti_windup!r}"
             )
         if not isinstance(self.gravity, bool):
             raise ParameterError(f"`gravity` must be true or false, got {self.gravity!r}")

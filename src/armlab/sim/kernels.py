@@ -4,9 +4,11 @@ numba can only cache functions defined at the top level of a real file, and it i
 law into the loop only when the law is a compile-time global of the loop's module.  So for
 each law this module writes a copy of :mod:`armlab.sim.loop` whose ``CONTROL_LAW`` import
 line names that law, into ``$ARMLAB_CACHE_DIR`` (default ``~/.cache/armlab/kernels``), and
-imports it.  The file name carries a hash of the loop source and of the law's module, so a
-change to either compiles afresh; a second process finds the file and numba's cache beside
-it and does not compile again.
+imports it.  The file name carries a hash of the loop source and of every module a law
+can inline (``armlab.control``, ``armlab.numerics``, ``armlab.model.dynamics``): numba's
+own cache checks only the file of the cached function, so without this a change to an
+inlined helper would reuse stale machine code.  A second process finds the file and numba's
+cache beside it and does not compile again.
 """
 
 from __future__ import annotations
@@ -38,6 +40,26 @@ def _source_of(module_name: str) -> str:
     return inspect.getsource(sys.modules[module_name])
 
 
+_dep_digest: str | None = None
+
+
+def _dependencies_digest() -> str:
+    """Hash of the sources that compiled loops inline (computed once per process)."""
+    global _dep_digest
+    if _dep_digest is None:
+        root = Path(__file__).resolve().parents[1]
+        files = sorted(
+            [*root.joinpath("control").glob("*.py"), *root.joinpath("numerics").glob("*.py"),
+             root / "model" / "dynamics.py", root / "sim" / "loop.py"]
+        )  # fmt: skip
+        h = hashlib.sha1()
+        for f in files:
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+        _dep_digest = h.hexdigest()
+    return _dep_digest
+
+
 def loop_module(law: Callable) -> ModuleType:
     """Return the loop module compiled for ``law`` (a module-level numba function)."""
     mod_name = law.py_func.__module__ if hasattr(law, "py_func") else law.__module__
@@ -52,7 +74,8 @@ def loop_module(law: Callable) -> ModuleType:
     if _MARK not in template:  # pragma: no cover - guards the template itself
         raise RuntimeError("armlab.sim.loop lost its CONTROL_LAW marker line")
     src = template.replace(_MARK, f"from {mod_name} import {fn_name} as control_law")
-    digest = hashlib.sha1((src + _source_of(mod_name)).encode()).hexdigest()[:12]
+    law_src = _source_of(mod_name)
+    digest = hashlib.sha1((src + law_src + _dependencies_digest()).encode()).hexdigest()[:12]
     stem = f"loop_{mod_name.replace('.', '_')}_{fn_name}_{digest}"
     folder = cache_dir()
     folder.mkdir(parents=True, exist_ok=True)

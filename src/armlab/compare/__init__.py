@@ -1,0 +1,226 @@
+"""A fair comparison of controllers on scenarios: ``armlab compare``.
+
+:func:`run_comparison` runs every requested controller on every requested scenario, each
+controller on the defaults of the one tuning rule (:mod:`armlab.control.tuning_rule`), the
+scenario's plant, nominal model, reference, disturbance, initial state, seed, torque limit
+and times unchanged (only its controller table is replaced).  It writes, into ``out``:
+
+* ``comparison.csv`` -- one row per (scenario, controller), metrics per joint
+  (:data:`COLUMNS`);
+* ``comparison.md`` -- the fairness rule, one table per scenario ranked by the RMS error
+  after the transient, the holding-still verdicts of the regulation scenarios, the mean
+  rank;
+* ``<scenario>.png`` -- overlays of the errors (log scale) and torques of all controllers.
+
+Chattering numbers (torque variation, high-frequency share) are taken after the transient,
+so that the start-up torque steps do not hide the steady behaviour.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from armlab.compare import metrics_extra as mx
+from armlab.control import available, make_controller
+from armlab.control.tuning_rule import rule_params
+from armlab.errors import ParameterError, SamplingWarning, SimulationError
+
+__all__ = ["COLUMNS", "THESIS_SET", "rule_controller", "run_comparison", "run_one"]
+
+#: The scenarios of ``--scenarios thesis``: the seven thesis cases, then regulation.
+THESIS_SET = (
+    "thesis_slow_sign", "thesis_slow_sat", "thesis_fast", "thesis_dist1", "thesis_dist2",
+    "thesis_dist3", "thesis_parametric", "hold_fixed", "step_setpoint", "p2p_move",
+    "payload_05",
+)  # fmt: skip
+
+#: Per-joint metrics of ``comparison.csv`` (columns ``<name>_1``, ``<name>_2``) and units.
+COLUMNS: dict[str, str] = {
+    "rms_error_after": "rad",
+    "max_error_after": "rad",
+    "max_error": "rad",
+    "peak_torque": "N m",
+    "control_energy": "N^2 m^2 s",
+    "torque_variation_after": "N m/s",
+    "hf_share_after": "1",
+    "hold_qd_rms": "rad/s",
+    "hold_error_band": "rad",
+}
+
+
+def rule_controller(name: str, nominal=None):
+    """Controller ``name`` on the tuning rule, with the ``nominal`` arm."""
+    return make_controller(name, nominal, **rule_params(name, nominal))
+
+
+def _expand(value: Sequence[Any] | str, keyword: str, everything: Sequence[str]) -> list[Any]:
+    """A list from ``"a,b"``, ``keyword`` or a sequence; ``keyword`` entries expand."""
+    items = value.split(",") if isinstance(value, str) else list(value)
+    out: list[Any] = []
+    for x in items:
+        x = x.strip() if isinstance(x, str) else x
+        if isinstance(x, str) and not x:
+            continue
+        out.extend(everything if x == keyword else [x])
+    if not out:
+        raise ParameterError(f"expected a list of names or `{keyword}`, got {value!r}")
+    return list(dict.fromkeys(out)) if all(isinstance(x, str) for x in out) else out
+
+
+def _scenario(item: Any):
+    if isinstance(item, str):
+        from armlab.scenarios import load_scenario
+
+        return load_scenario(item)
+    if hasattr(item, "to_run") and hasattr(item, "sim_config"):
+        return item
+    raise ParameterError(f"a scenario must be a name or a Scenario, got {item!r}")
+
+
+def run_one(scenario, controller: str) -> tuple[dict[str, Any], Any]:
+    """Run ``controller`` (rule defaults) on ``scenario``; returns (row, result or None)."""
+    from armlab.sim import simulate
+
+    base = scenario.to_run()
+    config = scenario.sim_config()
+    run = dataclasses.replace(base, controller=rule_controller(controller, base.controller.nominal))
+    row: dict[str, Any] = {"scenario": scenario.name, "controller": controller}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SamplingWarning)
+        try:
+            res = simulate(
+                run.plant, run.controller, run.reference, run.disturbance, q0=run.q0,
+                qd0=run.qd0, seed=run.seed, torque_limit=run.torque_limit, config=config,
+                info={"scenario": scenario.name},
+            )  # fmt: skip
+        except SimulationError as exc:
+            res = None
+            row["message"] = str(exc)
+    row["warning"] = "; ".join(str(w.message) for w in caught if w.category is SamplingWarning)
+    row["status"] = "success" if res is not None else "diverged"
+    values = _metrics(res, config.transient) if res is not None else {}
+    for key in COLUMNS:
+        v = values.get(key, np.full(2, np.nan))
+        row[f"{key}_1"], row[f"{key}_2"] = float(v[0]), float(v[1])
+    row["stationary_hold"] = bool(values.get("stationary", False))
+    row["holds_still"] = bool(values.get("holds_still", False))
+    row.setdefault("message", "success" if res is not None else "")
+    return row, res
+
+
+def _metrics(res, transient: float) -> dict[str, Any]:
+    m = res.metrics
+    t0 = min(transient, float(res.t[-2]))
+    out: dict[str, Any] = {
+        "rms_error_after": m["rms_error_after"],
+        "max_error_after": m["max_error_after"],
+        "max_error": m["max_error"],
+        "peak_torque": m["peak_torque"],
+        "control_energy": m["control_energy"],
+    }
+    ch = mx.windowed_chattering(res.t, res.tau, t0)
+    out["torque_variation_after"] = ch["torque_variation"]
+    out["hf_share_after"] = ch["hf_share"]
+    stationary = mx.is_stationary(res.t, res.qd_ref, res.qdd_ref, t0)
+    out["stationary"] = stationary
+    if stationary:
+        hj = mx.holding_jitter(res.t, res.qd, res.tau, res.error, t0)
+        out["hold_qd_rms"] = hj["qd_rms"]
+        out["hold_error_band"] = hj["error_band"]
+        out["holds_still"] = hj["holds_still"]
+    return out
+
+
+def run_comparison(
+    controllers: list[str] | str,
+    scenarios: list[str] | str,
+    out: Path,
+    *,
+    progress: bool = True,
+    plots: bool = True,
+) -> Path:
+    """Compare controllers on scenarios; write CSV, Markdown and PNG overlays into ``out``.
+
+    Parameters
+    ----------
+    controllers : list of str or str
+        Registered controller names, a comma-separated string, or ``"all"``.
+    scenarios : list or str
+        Scenario names (built-in or files, :func:`armlab.scenarios.load_scenario`),
+        :class:`~armlab.scenarios.Scenario` objects, a comma-separated string, or
+        ``"thesis"`` (:data:`THESIS_SET`).
+    out : Path
+        Output folder (created).
+    progress : bool
+        Print one line per run to stderr.
+    plots : bool
+        Write the overlay PNGs.
+
+    Returns
+    -------
+    Path
+        The written ``comparison.md``.
+    """
+    import pandas as pd
+
+    from armlab.compare.report import plot_overlay, write_markdown
+
+    names = _expand(controllers, "all", available())
+    unknown = [n for n in names if n not in available()]
+    if unknown:
+        raise ParameterError(
+            f"unknown controller `{unknown[0]}`; available: {', '.join(available())}"
+        )
+    scs = [_scenario(s) for s in _expand(scenarios, "thesis", THESIS_SET)]
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows: list[dict[str, Any]] = []
+    figures: dict[str, str] = {}
+    n_total = len(names) * len(scs)
+    k = 0
+    for sc in scs:
+        results = {}
+        for name in names:
+            k += 1
+            row, res = run_one(sc, name)
+            rows.append(row)
+            if res is not None:
+                results[name] = res
+            if progress:
+                err = np.nanmean([row["rms_error_after_1"], row["rms_error_after_2"]])
+                print(f"[{k}/{n_total}] {sc.name} / {name}: {row['status']}, "
+                      f"RMS error after transient {err:.3g} rad", file=sys.stderr)  # fmt: skip
+        if plots and results:
+            png = out / f"{sc.name}.png"
+            _atomic(png, lambda p, r=results, s=sc: plot_overlay(r, s.name, p))
+            figures[sc.name] = png.name
+    df = pd.DataFrame(rows)
+    score = df[["rms_error_after_1", "rms_error_after_2"]].mean(axis=1)
+    df["rank"] = score.groupby(df["scenario"]).rank(method="min", na_option="bottom")
+    df["rank"] = df["rank"].astype(int)
+    cols = ["scenario", "controller", "status", "rank"]
+    cols += [f"{c}_{j}" for c in COLUMNS for j in (1, 2)]
+    cols += ["stationary_hold", "holds_still", "warning", "message"]
+    df = df[cols]
+    _atomic(out / "comparison.csv", lambda p: df.to_csv(p, index=False, float_format="%.6g"))
+    md = out / "comparison.md"
+    _atomic(md, lambda p: p.write_text(write_markdown(df, names, scs, figures)))
+    return md
+
+
+def _atomic(path: Path, write) -> None:
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
