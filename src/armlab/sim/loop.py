@@ -7,14 +7,17 @@ and cache the machine code on disk.  Imported as it is, the loop runs the open-l
 
 Layout: every per-arm quantity is stored structure-of-arrays, one row per field and one
 column per arm (``plant`` is (9, N), ``x0`` is (4, N), ...), so that the innermost loop runs
-over arms and vectorises.  Arms are processed in blocks of ``BLOCK``; each block runs its
-whole time loop (keeping its state in cache), blocks run in parallel threads.
+over arms and vectorises.  Arms are processed in blocks of ``BLOCK``; each block copies its
+columns into one block-local workspace (see "the block workspace" below), runs its whole
+time loop there (keeping its state in cache) and copies the results back; blocks run in
+parallel threads.
 
-Per control period ``Tc = n_sub h`` the loop: takes the sines and cosines of the measured
-angles (shared with RK4's first stage), calls the law, clips the torque to ``tau_max``,
-accumulates the metrics, records on request, and then integrates the plant ``n_sub`` RK4
-steps of ``h`` seconds with the torque held (zero-order hold).  Disturbances are evaluated
-at the RK4 stage times ``t``, ``t + h/2`` and ``t + h``.
+Per control period ``Tc = n_sub h`` the loop: calls the law, clips the torque to
+``tau_max``, accumulates the metrics (one loop over the arms for the three), records on
+request, and then integrates the plant ``n_sub`` RK4 steps of ``h`` seconds with the torque
+held (zero-order hold).  Each RK4 step also takes the sines and cosines of its new state,
+which the law and the next step's first stage share.  Disturbances are evaluated at the
+RK4 stage times ``t``, ``t + h/2`` and ``t + h``.
 """
 
 from __future__ import annotations
@@ -62,13 +65,16 @@ OK, NONFINITE, LIMIT = 0, 1, 2
 
 
 # ---- the block workspace -------------------------------------------------------------
-# All per-arm floats of a block live in one flat array ``W = np.zeros(N_ROWS * BLOCK)``:
-# row ``r`` of arm ``j`` (``0 <= j < nb <= BLOCK``) is ``W[r * BLOCK + j]``.  The offsets
-# between rows are then compile-time multiples of ``BLOCK``, so LLVM proves that an arm
-# loop's loads and stores never overlap and vectorises it without runtime alias checks
-# (with one array per row it needed a check per pair of arrays and gave up).  The
-# controller's ``P`` and ``X`` stay 2-D (the law indexes ``P[row, i]``) but are also
-# allocated with ``BLOCK`` columns.  The names below are offsets, ``row * BLOCK``:
+# All per-arm floats of a block live in one flat array ``W = np.zeros(N_ROWS * _RS)``:
+# row ``r`` of arm ``j`` (``0 <= j < nb <= BLOCK``) is ``W[r * _RS + j]``.  The distances
+# between rows are then compile-time constants, so LLVM proves that an arm loop's loads
+# and stores never overlap and vectorises it without runtime alias checks (with one array
+# per row it needed a check per pair of arrays and gave up).  The row stride ``_RS`` is
+# ``BLOCK`` plus one cache line, not a multiple of 4 KiB: rows 4 KiB apart make every
+# load that follows a store to another row wait for it (4K aliasing), which cost up to a
+# third of the loop's time.  The controller's ``P`` and ``X`` stay 2-D (the law indexes
+# ``P[row, i]``), allocated in the block with ``_RS`` columns for the same reasons.  The
+# names below are offsets, ``row * _RS``:
 #
 #   rows     offset     content
 #   0-8      _PL        plant, PLANT_FIELDS order (a1 a2 a3 g1 g2 b1 b2 fc1 fc2)
@@ -84,228 +90,27 @@ OK, NONFINITE, LIMIT = 0, 1, 2
 #   45-52    _ZHP       high-pass filter delays of joint jt, delay d: row 4 jt + d
 #   53-74    _AC        metric accumulators of joint jt, ACC_FIELDS row a: row 11 jt + a
 #   75-100   _DPAR      disturbance parameters, DIST_FIELDS row r of joint jt: row 2 r + jt
-_PL = 0 * BLOCK
-_TMAX = 9 * BLOCK
-_PHI = 11 * BLOCK
-_REF = 13 * BLOCK
-_Q1, _Q2, _W1, _W2 = 19 * BLOCK, 20 * BLOCK, 21 * BLOCK, 22 * BLOCK
-_S1, _C1, _S2, _C2 = 23 * BLOCK, 24 * BLOCK, 25 * BLOCK, 26 * BLOCK
-_TAU1, _TAU2 = 27 * BLOCK, 28 * BLOCK
-_OUT = 29 * BLOCK
-_DA1, _DA2, _DH1, _DH2, _DN1, _DN2 = (r * BLOCK for r in range(35, 41))
-_RND = 41 * BLOCK
-_ZHP = 45 * BLOCK
-_AC = 53 * BLOCK
-_DPAR = 75 * BLOCK
+_RS = BLOCK + 8  # row stride (float64 elements)
+_PL = 0 * _RS
+_TMAX = 9 * _RS
+_PHI = 11 * _RS
+_REF = 13 * _RS
+_Q1, _Q2, _W1, _W2 = 19 * _RS, 20 * _RS, 21 * _RS, 22 * _RS
+_S1, _C1, _S2, _C2 = 23 * _RS, 24 * _RS, 25 * _RS, 26 * _RS
+_TAU1, _TAU2 = 27 * _RS, 28 * _RS
+_OUT = 29 * _RS
+_DA1, _DA2, _DH1, _DH2, _DN1, _DN2 = (r * _RS for r in range(35, 41))
+_RND = 41 * _RS
+_ZHP = 45 * _RS
+_AC = 53 * _RS
+_DPAR = 75 * _RS
 N_ROWS = 101
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _dp(r, jt):
     """Offset of the disturbance parameter ``DIST_FIELDS[r]`` of joint ``jt`` in ``W``."""
-    return _DPAR + (2 * r + jt) * BLOCK
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _disturbance(W, o, m, h, i0, nb, dtab, dtab_idx, seeds, dflags, rnd_n):
-    """Disturbance torques (N m) at ``t = m h / 2`` into rows ``o`` (joint 1), ``o + BLOCK``."""
-    t = 0.5 * m * h
-    o2 = o + BLOCK
-    for j in range(nb):
-        W[o + j] = W[_dp(D_CONST, 0) + j]
-        W[o2 + j] = W[_dp(D_CONST, 1) + j]
-    if dflags[F_TAB]:
-        if dtab.shape[0] == 1:  # one table for the block: broadcast its value
-            g1 = dtab[0, m, 0]
-            g2 = dtab[0, m, 1]
-            for j in range(nb):
-                W[o + j] += W[_dp(D_TAB, 0) + j] * g1
-                W[o2 + j] += W[_dp(D_TAB, 1) + j] * g2
-        else:
-            for j in range(nb):
-                tb = dtab_idx[i0 + j]
-                W[o + j] += W[_dp(D_TAB, 0) + j] * dtab[tb, m, 0]
-                W[o2 + j] += W[_dp(D_TAB, 1) + j] * dtab[tb, m, 1]
-    if dflags[F_STEP]:
-        for j in range(nb):
-            W[o + j] += W[_dp(D_STEP_V, 0) + j] * (1.0 if t >= W[_dp(D_STEP_T, 0) + j] else 0.0)
-            W[o2 + j] += W[_dp(D_STEP_V, 1) + j] * (1.0 if t >= W[_dp(D_STEP_T, 1) + j] else 0.0)
-    if dflags[F_SIN]:
-        for j in range(nb):
-            W[o + j] += W[_dp(D_SIN_A, 0) + j] * math.sin(
-                W[_dp(D_SIN_W, 0) + j] * t + W[_dp(D_SIN_P, 0) + j]
-            )
-            W[o2 + j] += W[_dp(D_SIN_A, 1) + j] * math.sin(
-                W[_dp(D_SIN_W, 1) + j] * t + W[_dp(D_SIN_P, 1) + j]
-            )
-    if dflags[F_UNI] or dflags[F_GAU]:
-        uni = dflags[F_UNI]
-        gau = dflags[F_GAU]
-        for j in range(nb):
-            i = i0 + j
-            for jt in range(2):
-                acc = 0.0
-                if uni:
-                    n = int(math.floor(t / W[_dp(D_UNI_HOLD, jt) + j]))
-                    if n != rnd_n[0, jt, j]:
-                        u = hash_uniform(seeds[i], jt, n)
-                        lo = W[_dp(D_UNI_LO, jt) + j]
-                        W[_RND + jt * BLOCK + j] = lo + (W[_dp(D_UNI_HI, jt) + j] - lo) * u
-                        rnd_n[0, jt, j] = n
-                    acc += W[_RND + jt * BLOCK + j]
-                if gau:
-                    n = int(math.floor(t / W[_dp(D_GAU_HOLD, jt) + j]))
-                    if n != rnd_n[1, jt, j]:
-                        z = hash_normal(seeds[i], 2 + jt, n)
-                        W[_RND + (2 + jt) * BLOCK + j] = (
-                            W[_dp(D_GAU_MU, jt) + j] + W[_dp(D_GAU_SD, jt) + j] * z
-                        )
-                        rnd_n[1, jt, j] = n
-                    acc += W[_RND + (2 + jt) * BLOCK + j]
-                W[o + jt * BLOCK + j] += acc
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _accumulate(W, a, z, j, t, after, first, e, u, du, sv, ph, b):
-    """Add one sample of one joint of arm ``j`` to its metrics (rows of ``ACC_FIELDS``).
-
-    ``a`` / ``z`` are the offsets of the joint's accumulators / filter delays, ``e`` the
-    error, ``u`` the torque, ``du`` its change, ``sv`` the sliding variable, ``ph`` the
-    boundary layer, ``b`` the high-pass coefficients (b00 b01 b02 a01 a02 b10 b11 b12 a11 a12).
-    """
-    ae = abs(e)
-    W[a + A_SUM_E2 * BLOCK + j] += e * e
-    W[a + A_SUM_E2_AFTER * BLOCK + j] += after * e * e
-    W[a + A_SUM_ABS_E * BLOCK + j] += ae
-    W[a + A_SUM_T_ABS_E * BLOCK + j] += t * ae
-    W[a + A_MAX_E * BLOCK + j] = max(W[a + A_MAX_E * BLOCK + j], ae)
-    W[a + A_MAX_E_AFTER * BLOCK + j] = max(W[a + A_MAX_E_AFTER * BLOCK + j], after * ae)
-    W[a + A_SUM_TAU2 * BLOCK + j] += u * u
-    W[a + A_PEAK_TAU * BLOCK + j] = max(W[a + A_PEAK_TAU * BLOCK + j], abs(u))
-    W[a + A_SUM_DTAU * BLOCK + j] += first * du
-    lo = W[a + A_LAST_OUTSIDE * BLOCK + j]
-    W[a + A_LAST_OUTSIDE * BLOCK + j] = t if abs(sv) > ph else lo
-    # 4th-order Butterworth high-pass: two biquads in transposed direct form II
-    y = b[0] * u + W[z + j]
-    W[z + j] = b[1] * u - b[3] * y + W[z + BLOCK + j]
-    W[z + BLOCK + j] = b[2] * u - b[4] * y
-    y2 = b[5] * y + W[z + 2 * BLOCK + j]
-    W[z + 2 * BLOCK + j] = b[6] * y - b[8] * y2 + W[z + 3 * BLOCK + j]
-    W[z + 3 * BLOCK + j] = b[7] * y - b[9] * y2
-    W[a + A_SUM_HP2 * BLOCK + j] += y2 * y2
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _control(W, cp, cs, nb, t, Tc, after, first, b):
-    """Law, torque clip and metrics of every arm of the block at sample time ``t``."""
-    for j in range(nb):
-        x1 = W[_Q1 + j]
-        x2 = W[_Q2 + j]
-        s1 = W[_S1 + j]
-        c1 = W[_C1 + j]
-        s2 = W[_S2 + j]
-        c2 = W[_C2 + j]
-        r1 = W[_REF + j]
-        r2 = W[_REF + BLOCK + j]
-        u1, u2, sw1, sw2, sv1, sv2, e1, e2 = control_law(
-            cp, cs, j, t, Tc, x1, x2, W[_W1 + j], W[_W2 + j], s1, c1, s2, c2,
-            s1 * c2 + c1 * s2, c1 * c2 - s1 * s2, r1, r2, W[_REF + 2 * BLOCK + j],
-            W[_REF + 3 * BLOCK + j], W[_REF + 4 * BLOCK + j], W[_REF + 5 * BLOCK + j],
-        )  # fmt: skip
-        m1 = W[_TMAX + j]
-        m2 = W[_TMAX + BLOCK + j]
-        u1 = m1 if u1 > m1 else (-m1 if u1 < -m1 else u1)
-        u2 = m2 if u2 > m2 else (-m2 if u2 < -m2 else u2)
-        W[_OUT + j] = sw1
-        W[_OUT + BLOCK + j] = sw2
-        W[_OUT + 2 * BLOCK + j] = sv1
-        W[_OUT + 3 * BLOCK + j] = sv2
-        W[_OUT + 4 * BLOCK + j] = e1
-        W[_OUT + 5 * BLOCK + j] = e2
-        du1 = abs(u1 - W[_TAU1 + j])
-        du2 = abs(u2 - W[_TAU2 + j])
-        W[_TAU1 + j] = u1
-        W[_TAU2 + j] = u2
-        _accumulate(W, _AC, _ZHP, j, t, after, first, r1 - x1, u1, du1, sv1, W[_PHI + j], b)
-        _accumulate(W, _AC + 11 * BLOCK, _ZHP + 4 * BLOCK, j, t, after, first, r2 - x2, u2,
-                    du2, sv2, W[_PHI + BLOCK + j], b)  # fmt: skip
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _rk4(W, nb, h):
-    """One classical RK4 step of ``h`` s for every arm of the block, torque held.
-
-    Also takes the sines and cosines of the new state (for the next step or the law) and
-    moves the disturbance at ``t + h`` to the rows of ``t``.
-    """
-    hh = 0.5 * h
-    h6 = h / 6.0
-    for j in range(nb):
-        pa1 = W[_PL + j]
-        pa2 = W[_PL + BLOCK + j]
-        pa3 = W[_PL + 2 * BLOCK + j]
-        pg1 = W[_PL + 3 * BLOCK + j]
-        pg2 = W[_PL + 4 * BLOCK + j]
-        pb1 = W[_PL + 5 * BLOCK + j]
-        pb2 = W[_PL + 6 * BLOCK + j]
-        pf1 = W[_PL + 7 * BLOCK + j]
-        pf2 = W[_PL + 8 * BLOCK + j]
-        x1 = W[_Q1 + j]
-        x2 = W[_Q2 + j]
-        v1 = W[_W1 + j]
-        v2 = W[_W2 + j]
-        s1 = W[_S1 + j]
-        c1 = W[_C1 + j]
-        s2 = W[_S2 + j]
-        c2 = W[_C2 + j]
-        t1 = W[_TAU1 + j]
-        t2 = W[_TAU2 + j]
-        dh1 = W[_DH1 + j]
-        dh2 = W[_DH2 + j]
-        dn1 = W[_DN1 + j]
-        dn2 = W[_DN2 + j]
-        # stage 1
-        k1a, k1b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                         c1, s2, c2, c1 * c2 - s1 * s2, v1, v2,
-                         t1 + W[_DA1 + j], t2 + W[_DA2 + j])  # fmt: skip
-        # stage 2
-        u1 = v1 + hh * k1a
-        u2 = v2 + hh * k1b
-        s1, c1 = sincos(x1 + hh * v1)
-        s2, c2 = sincos(x2 + hh * v2)
-        k2a, k2b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                         c1, s2, c2, c1 * c2 - s1 * s2, u1, u2,
-                         t1 + dh1, t2 + dh2)  # fmt: skip
-        # stage 3
-        z1 = v1 + hh * k2a
-        z2 = v2 + hh * k2b
-        s1, c1 = sincos(x1 + hh * u1)
-        s2, c2 = sincos(x2 + hh * u2)
-        k3a, k3b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                         c1, s2, c2, c1 * c2 - s1 * s2, z1, z2,
-                         t1 + dh1, t2 + dh2)  # fmt: skip
-        # stage 4
-        p1 = v1 + h * k3a
-        p2 = v2 + h * k3b
-        s1, c1 = sincos(x1 + h * z1)
-        s2, c2 = sincos(x2 + h * z2)
-        k4a, k4b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                         c1, s2, c2, c1 * c2 - s1 * s2, p1, p2,
-                         t1 + dn1, t2 + dn2)  # fmt: skip
-        y1 = x1 + h6 * (v1 + 2.0 * (u1 + z1) + p1)
-        y2 = x2 + h6 * (v2 + 2.0 * (u2 + z2) + p2)
-        W[_Q1 + j] = y1
-        W[_Q2 + j] = y2
-        W[_W1 + j] = v1 + h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
-        W[_W2 + j] = v2 + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
-        s1, c1 = sincos(y1)
-        s2, c2 = sincos(y2)
-        W[_S1 + j] = s1
-        W[_C1 + j] = c1
-        W[_S2 + j] = s2
-        W[_C2 + j] = c2
-        W[_DA1 + j] = dn1
-        W[_DA2 + j] = dn2
+    return _DPAR + (2 * r + jt) * _RS
 
 
 @njit(cache=True, error_model="numpy")
@@ -313,22 +118,29 @@ def _run_block(
     i0, i1, plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
     tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status, fail,
 ):  # fmt: skip
+    # The steps below are closures: numba inlines them here and, unlike calls to other
+    # functions, they add no reference counting of the arrays they use (an atomic
+    # increment and decrement per array and call, which dominated small blocks).
     nb = i1 - i0
     Tc = h * n_sub
+    hh = 0.5 * h
+    h6 = h / 6.0
     # ---- block-local workspace (row map at the top of the module) ----
-    W = np.zeros(N_ROWS * BLOCK)
-    cp = np.zeros((cpar.shape[0], BLOCK))
-    cs = np.zeros((cstate.shape[0], BLOCK))
-    cp[:, :nb] = cpar[:, i0:i1]
-    cs[:, :nb] = cstate[:, i0:i1]
+    W = np.zeros(N_ROWS * _RS)
+    cp = np.zeros((cpar.shape[0], _RS))
+    cs = np.zeros((cstate.shape[0], _RS))
     for j in range(nb):
         i = i0 + j
+        for r in range(cpar.shape[0]):
+            cp[r, j] = cpar[r, i]
+        for r in range(cstate.shape[0]):
+            cs[r, j] = cstate[r, i]
         for r in range(9):
-            W[_PL + r * BLOCK + j] = plant[r, i]
+            W[_PL + r * _RS + j] = plant[r, i]
         for jt in range(2):
-            W[_TMAX + jt * BLOCK + j] = tau_max[jt, i]
-            W[_PHI + jt * BLOCK + j] = phi[jt, i]
-            W[_AC + (11 * jt + A_LAST_OUTSIDE) * BLOCK + j] = -1.0
+            W[_TMAX + jt * _RS + j] = tau_max[jt, i]
+            W[_PHI + jt * _RS + j] = phi[jt, i]
+            W[_AC + (11 * jt + A_LAST_OUTSIDE) * _RS + j] = -1.0
             for r in range(13):
                 W[_dp(r, jt) + j] = dpar[r, jt, i]
         W[_Q1 + j] = x0[0, i]
@@ -343,14 +155,218 @@ def _run_block(
         W[_C2 + j] = c2
     ridx = ref_idx[i0:i1]
     shared_ref = ref.shape[0] == 1
+    one_table = dtab.shape[0] == 1
+    f_tab = dflags[F_TAB] != 0
+    f_step = dflags[F_STEP] != 0
+    f_sin = dflags[F_SIN] != 0
+    f_uni = dflags[F_UNI] != 0
+    f_gau = dflags[F_GAU] != 0
     rnd_n = np.full((2, 2, BLOCK), -1, dtype=np.int64)
     alive = np.ones(nb, dtype=np.bool_)
-    b = (sos[0, 0], sos[0, 1], sos[0, 2], sos[0, 4], sos[0, 5],
-         sos[1, 0], sos[1, 1], sos[1, 2], sos[1, 4], sos[1, 5])  # fmt: skip
+    # high-pass coefficients b0 b1 b2 a1 a2 of the two biquads
+    sb00, sb01, sb02, sa01, sa02 = sos[0, 0], sos[0, 1], sos[0, 2], sos[0, 4], sos[0, 5]
+    sb10, sb11, sb12, sa11, sa12 = sos[1, 0], sos[1, 1], sos[1, 2], sos[1, 4], sos[1, 5]
     q_lim = limits[0]
     qd_lim = limits[1]
     n_rec = rec.shape[1]
-    _disturbance(W, _DA1, 0, h, i0, nb, dtab, dtab_idx, seeds, dflags, rnd_n)
+
+    def disturbance(m):
+        """Disturbance torques (N m) at ``t = m h / 2`` into ``_DN*``, the old ones to ``_DH*``."""
+        t = 0.5 * m * h
+        for j in range(nb):
+            W[_DH1 + j] = W[_DN1 + j]
+            W[_DH2 + j] = W[_DN2 + j]
+            W[_DN1 + j] = W[_dp(D_CONST, 0) + j]
+            W[_DN2 + j] = W[_dp(D_CONST, 1) + j]
+        if f_tab:
+            if one_table:  # one table for the block: broadcast its value
+                g1 = dtab[0, m, 0]
+                g2 = dtab[0, m, 1]
+                for j in range(nb):
+                    W[_DN1 + j] += W[_dp(D_TAB, 0) + j] * g1
+                    W[_DN2 + j] += W[_dp(D_TAB, 1) + j] * g2
+            else:
+                for j in range(nb):
+                    tb = dtab_idx[i0 + j]
+                    W[_DN1 + j] += W[_dp(D_TAB, 0) + j] * dtab[tb, m, 0]
+                    W[_DN2 + j] += W[_dp(D_TAB, 1) + j] * dtab[tb, m, 1]
+        if f_step:
+            for j in range(nb):
+                on1 = 1.0 if t >= W[_dp(D_STEP_T, 0) + j] else 0.0
+                on2 = 1.0 if t >= W[_dp(D_STEP_T, 1) + j] else 0.0
+                W[_DN1 + j] += W[_dp(D_STEP_V, 0) + j] * on1
+                W[_DN2 + j] += W[_dp(D_STEP_V, 1) + j] * on2
+        if f_sin:
+            for j in range(nb):
+                W[_DN1 + j] += W[_dp(D_SIN_A, 0) + j] * math.sin(
+                    W[_dp(D_SIN_W, 0) + j] * t + W[_dp(D_SIN_P, 0) + j]
+                )
+                W[_DN2 + j] += W[_dp(D_SIN_A, 1) + j] * math.sin(
+                    W[_dp(D_SIN_W, 1) + j] * t + W[_dp(D_SIN_P, 1) + j]
+                )
+        if f_uni or f_gau:
+            for j in range(nb):
+                i = i0 + j
+                for jt in range(2):
+                    a = 0.0
+                    if f_uni:
+                        n = int(math.floor(t / W[_dp(D_UNI_HOLD, jt) + j]))
+                        if n != rnd_n[0, jt, j]:
+                            u = hash_uniform(seeds[i], jt, n)
+                            lo = W[_dp(D_UNI_LO, jt) + j]
+                            W[_RND + jt * _RS + j] = lo + (W[_dp(D_UNI_HI, jt) + j] - lo) * u
+                            rnd_n[0, jt, j] = n
+                        a += W[_RND + jt * _RS + j]
+                    if f_gau:
+                        n = int(math.floor(t / W[_dp(D_GAU_HOLD, jt) + j]))
+                        if n != rnd_n[1, jt, j]:
+                            z = hash_normal(seeds[i], 2 + jt, n)
+                            W[_RND + (2 + jt) * _RS + j] = (
+                                W[_dp(D_GAU_MU, jt) + j] + W[_dp(D_GAU_SD, jt) + j] * z
+                            )
+                            rnd_n[1, jt, j] = n
+                        a += W[_RND + (2 + jt) * _RS + j]
+                    W[_DN1 + jt * _RS + j] += a
+
+    def accumulate(a, z, j, t, after, first, e, u, du, sv, ph):
+        """Add one sample of one joint of arm ``j`` to its metrics (rows of ``ACC_FIELDS``).
+
+        ``a`` / ``z`` are the offsets of the joint's accumulators / filter delays, ``e`` the
+        error, ``u`` the torque, ``du`` its change, ``sv`` the sliding variable, ``ph`` the
+        boundary-layer width.
+        """
+        ae = abs(e)
+        W[a + A_SUM_E2 * _RS + j] += e * e
+        W[a + A_SUM_E2_AFTER * _RS + j] += after * e * e
+        W[a + A_SUM_ABS_E * _RS + j] += ae
+        W[a + A_SUM_T_ABS_E * _RS + j] += t * ae
+        W[a + A_MAX_E * _RS + j] = max(W[a + A_MAX_E * _RS + j], ae)
+        W[a + A_MAX_E_AFTER * _RS + j] = max(W[a + A_MAX_E_AFTER * _RS + j], after * ae)
+        W[a + A_SUM_TAU2 * _RS + j] += u * u
+        W[a + A_PEAK_TAU * _RS + j] = max(W[a + A_PEAK_TAU * _RS + j], abs(u))
+        W[a + A_SUM_DTAU * _RS + j] += first * du
+        lo = W[a + A_LAST_OUTSIDE * _RS + j]
+        W[a + A_LAST_OUTSIDE * _RS + j] = t if abs(sv) > ph else lo
+        # 4th-order Butterworth high-pass: two biquads in transposed direct form II
+        y = sb00 * u + W[z + j]
+        W[z + j] = sb01 * u - sa01 * y + W[z + _RS + j]
+        W[z + _RS + j] = sb02 * u - sa02 * y
+        y2 = sb10 * y + W[z + 2 * _RS + j]
+        W[z + 2 * _RS + j] = sb11 * y - sa11 * y2 + W[z + 3 * _RS + j]
+        W[z + 3 * _RS + j] = sb12 * y - sa12 * y2
+        W[a + A_SUM_HP2 * _RS + j] += y2 * y2
+
+    def control(t, after, first):
+        """Law, torque clip and metrics of every arm at sample time ``t``: one loop."""
+        for j in range(nb):
+            x1 = W[_Q1 + j]
+            x2 = W[_Q2 + j]
+            s1 = W[_S1 + j]
+            c1 = W[_C1 + j]
+            s2 = W[_S2 + j]
+            c2 = W[_C2 + j]
+            r1 = W[_REF + j]
+            r2 = W[_REF + _RS + j]
+            u1, u2, sw1, sw2, sv1, sv2, e1, e2 = control_law(
+                cp, cs, j, t, Tc, x1, x2, W[_W1 + j], W[_W2 + j], s1, c1, s2, c2,
+                s1 * c2 + c1 * s2, c1 * c2 - s1 * s2, r1, r2, W[_REF + 2 * _RS + j],
+                W[_REF + 3 * _RS + j], W[_REF + 4 * _RS + j], W[_REF + 5 * _RS + j],
+            )  # fmt: skip
+            m1 = W[_TMAX + j]
+            m2 = W[_TMAX + _RS + j]
+            u1 = m1 if u1 > m1 else (-m1 if u1 < -m1 else u1)
+            u2 = m2 if u2 > m2 else (-m2 if u2 < -m2 else u2)
+            W[_OUT + j] = sw1
+            W[_OUT + _RS + j] = sw2
+            W[_OUT + 2 * _RS + j] = sv1
+            W[_OUT + 3 * _RS + j] = sv2
+            W[_OUT + 4 * _RS + j] = e1
+            W[_OUT + 5 * _RS + j] = e2
+            du1 = abs(u1 - W[_TAU1 + j])
+            du2 = abs(u2 - W[_TAU2 + j])
+            W[_TAU1 + j] = u1
+            W[_TAU2 + j] = u2
+            accumulate(_AC, _ZHP, j, t, after, first, r1 - x1, u1, du1, sv1, W[_PHI + j])
+            accumulate(_AC + 11 * _RS, _ZHP + 4 * _RS, j, t, after, first, r2 - x2, u2,
+                       du2, sv2, W[_PHI + _RS + j])  # fmt: skip
+
+    def rk4():
+        """One classical RK4 step of ``h`` s for every arm, torque held.
+
+        Also takes the sines and cosines of the new state (for the next step or the law)
+        and moves the disturbance at ``t + h`` to the rows of ``t``.
+        """
+        for j in range(nb):
+            pa1 = W[_PL + j]
+            pa2 = W[_PL + _RS + j]
+            pa3 = W[_PL + 2 * _RS + j]
+            pg1 = W[_PL + 3 * _RS + j]
+            pg2 = W[_PL + 4 * _RS + j]
+            pb1 = W[_PL + 5 * _RS + j]
+            pb2 = W[_PL + 6 * _RS + j]
+            pf1 = W[_PL + 7 * _RS + j]
+            pf2 = W[_PL + 8 * _RS + j]
+            x1 = W[_Q1 + j]
+            x2 = W[_Q2 + j]
+            v1 = W[_W1 + j]
+            v2 = W[_W2 + j]
+            s1 = W[_S1 + j]
+            c1 = W[_C1 + j]
+            s2 = W[_S2 + j]
+            c2 = W[_C2 + j]
+            t1 = W[_TAU1 + j]
+            t2 = W[_TAU2 + j]
+            dh1 = W[_DH1 + j]
+            dh2 = W[_DH2 + j]
+            dn1 = W[_DN1 + j]
+            dn2 = W[_DN2 + j]
+            # stage 1
+            k1a, k1b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                             c1, s2, c2, c1 * c2 - s1 * s2, v1, v2,
+                             t1 + W[_DA1 + j], t2 + W[_DA2 + j])  # fmt: skip
+            # stage 2
+            u1 = v1 + hh * k1a
+            u2 = v2 + hh * k1b
+            s1, c1 = sincos(x1 + hh * v1)
+            s2, c2 = sincos(x2 + hh * v2)
+            k2a, k2b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                             c1, s2, c2, c1 * c2 - s1 * s2, u1, u2,
+                             t1 + dh1, t2 + dh2)  # fmt: skip
+            # stage 3
+            z1 = v1 + hh * k2a
+            z2 = v2 + hh * k2b
+            s1, c1 = sincos(x1 + hh * u1)
+            s2, c2 = sincos(x2 + hh * u2)
+            k3a, k3b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                             c1, s2, c2, c1 * c2 - s1 * s2, z1, z2,
+                             t1 + dh1, t2 + dh2)  # fmt: skip
+            # stage 4
+            p1 = v1 + h * k3a
+            p2 = v2 + h * k3b
+            s1, c1 = sincos(x1 + h * z1)
+            s2, c2 = sincos(x2 + h * z2)
+            k4a, k4b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
+                             c1, s2, c2, c1 * c2 - s1 * s2, p1, p2,
+                             t1 + dn1, t2 + dn2)  # fmt: skip
+            y1 = x1 + h6 * (v1 + 2.0 * (u1 + z1) + p1)
+            y2 = x2 + h6 * (v2 + 2.0 * (u2 + z2) + p2)
+            W[_Q1 + j] = y1
+            W[_Q2 + j] = y2
+            W[_W1 + j] = v1 + h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
+            W[_W2 + j] = v2 + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
+            s1, c1 = sincos(y1)
+            s2, c2 = sincos(y2)
+            W[_S1 + j] = s1
+            W[_C1 + j] = c1
+            W[_S2 + j] = s2
+            W[_C2 + j] = c2
+            W[_DA1 + j] = dn1
+            W[_DA2 + j] = dn2
+
+    disturbance(0)
+    for j in range(nb):
+        W[_DA1 + j] = W[_DN1 + j]
+        W[_DA2 + j] = W[_DN2 + j]
 
     for k in range(n_ctrl + 1):
         t = k * Tc
@@ -366,27 +382,27 @@ def _run_block(
             g5 = ref[0, k, 5]
             for j in range(nb):
                 W[_REF + j] = g0
-                W[_REF + BLOCK + j] = g1
-                W[_REF + 2 * BLOCK + j] = g2
-                W[_REF + 3 * BLOCK + j] = g3
-                W[_REF + 4 * BLOCK + j] = g4
-                W[_REF + 5 * BLOCK + j] = g5
+                W[_REF + _RS + j] = g1
+                W[_REF + 2 * _RS + j] = g2
+                W[_REF + 3 * _RS + j] = g3
+                W[_REF + 4 * _RS + j] = g4
+                W[_REF + 5 * _RS + j] = g5
         else:
             for j in range(nb):
                 ri = ridx[j]
                 for c in range(6):
-                    W[_REF + c * BLOCK + j] = ref[ri, k, c]
-        # ---- controller, torque limits, metrics: one loop over arms ----
-        _control(W, cp, cs, nb, t, Tc, after, first, b)
+                    W[_REF + c * _RS + j] = ref[ri, k, c]
+        # ---- controller, torque limits, metrics ----
+        control(t, after, first)
         # ---- recording (decimated, on request) ----
         if n_rec > 0 and k % rec_stride == 0 and k // rec_stride < n_rec:
             kr = k // rec_stride
             for j in range(nb):
                 i = i0 + j
                 a1, a2 = accel(
-                    W[_PL + j], W[_PL + BLOCK + j], W[_PL + 2 * BLOCK + j],
-                    W[_PL + 3 * BLOCK + j], W[_PL + 4 * BLOCK + j], W[_PL + 5 * BLOCK + j],
-                    W[_PL + 6 * BLOCK + j], W[_PL + 7 * BLOCK + j], W[_PL + 8 * BLOCK + j],
+                    W[_PL + j], W[_PL + _RS + j], W[_PL + 2 * _RS + j],
+                    W[_PL + 3 * _RS + j], W[_PL + 4 * _RS + j], W[_PL + 5 * _RS + j],
+                    W[_PL + 6 * _RS + j], W[_PL + 7 * _RS + j], W[_PL + 8 * _RS + j],
                     W[_C1 + j], W[_S2 + j], W[_C2 + j],
                     W[_C1 + j] * W[_C2 + j] - W[_S1 + j] * W[_S2 + j], W[_W1 + j], W[_W2 + j],
                     W[_TAU1 + j] + W[_DA1 + j], W[_TAU2 + j] + W[_DA2 + j],
@@ -400,19 +416,19 @@ def _run_block(
                 rec[6, kr, i] = W[_TAU1 + j]
                 rec[7, kr, i] = W[_TAU2 + j]
                 for f in range(4):
-                    rec[8 + f, kr, i] = W[_OUT + f * BLOCK + j]
+                    rec[8 + f, kr, i] = W[_OUT + f * _RS + j]
                 rec[12, kr, i] = W[_DA1 + j]
                 rec[13, kr, i] = W[_DA2 + j]
-                rec[14, kr, i] = W[_OUT + 4 * BLOCK + j]
-                rec[15, kr, i] = W[_OUT + 5 * BLOCK + j]
+                rec[14, kr, i] = W[_OUT + 4 * _RS + j]
+                rec[15, kr, i] = W[_OUT + 5 * _RS + j]
         if k == n_ctrl:
             break
         # ---- plant: n_sub RK4 steps with the torque held ----
         for sub in range(n_sub):
             m = 2 * (k * n_sub + sub)
-            _disturbance(W, _DH1, m + 1, h, i0, nb, dtab, dtab_idx, seeds, dflags, rnd_n)
-            _disturbance(W, _DN1, m + 2, h, i0, nb, dtab, dtab_idx, seeds, dflags, rnd_n)
-            _rk4(W, nb, h)
+            disturbance(m + 1)
+            disturbance(m + 2)
+            rk4()
         # ---- divergence: mark, keep the failing state, restart the arm at rest ----
         n_bad = 0
         for j in range(nb):
@@ -440,11 +456,11 @@ def _run_block(
                         fail[2, i] = q2
                         fail[3, i] = w1
                         fail[4, i] = w2
+                    s0, c0 = sincos(0.0)
                     W[_Q1 + j] = 0.0
                     W[_Q2 + j] = 0.0
                     W[_W1 + j] = 0.0
                     W[_W2 + j] = 0.0
-                    s0, c0 = sincos(0.0)
                     W[_S1 + j] = s0
                     W[_C1 + j] = c0
                     W[_S2 + j] = s0
@@ -452,9 +468,9 @@ def _run_block(
     for j in range(nb):
         i = i0 + j
         for r in range(11):
-            acc[r, 0, i] = W[_AC + r * BLOCK + j]
-            acc[r, 1, i] = W[_AC + (11 + r) * BLOCK + j]
-        for r in range(cs.shape[0]):
+            acc[r, 0, i] = W[_AC + r * _RS + j]
+            acc[r, 1, i] = W[_AC + (11 + r) * _RS + j]
+        for r in range(cstate.shape[0]):
             cstate[r, i] = cs[r, j]
         x0[0, i] = W[_Q1 + j]
         x0[1, i] = W[_Q2 + j]
