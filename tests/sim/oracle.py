@@ -50,7 +50,7 @@ def simulate_oracle(plant, nominal, ref, dist, *, q0, t_final, h, n_sub, K, lam,
         for sub in range(n_sub):
             t0 = t + sub * h
 
-            def f(tt, qq, vv):
+            def f(tt, qq, vv, tau=tau):
                 return vv, plant.forward_dynamics(qq, vv, tau + dist(tt))
 
             k1q, k1v = f(t0, q, qd)

@@ -69,9 +69,7 @@ def test_loop_metrics_equal_metrics_module():
 def test_batch_members_equal_single_runs():
     base = Run(controller=make_controller("smc"), reference=THESIS_SLOW,
                disturbance=THESIS_SET_3)  # fmt: skip
-    runs = [
-        dataclasses.replace(base, plant=TwoLinkArm(m1=0.7 + 0.1 * k), seed=k) for k in range(5)
-    ]
+    runs = [dataclasses.replace(base, plant=TwoLinkArm(m1=0.7 + 0.1 * k), seed=k) for k in range(5)]
     runs.append(dataclasses.replace(base, reference=THESIS_FAST, q0=(0.3, -0.3)))
     batch = simulate_batch(runs, SHORT, record_stride=1)
     for k, r in enumerate(runs):
@@ -127,7 +125,10 @@ def test_divergence_raises_with_time_and_state_and_batch_goes_on():
     with pytest.raises(SimulationError, match=r"diverged at t = [0-9.e-]+ s .*q = \["):
         simulate(TwoLinkArm(), wild, THESIS_SLOW, config=cfg, warn=False)
     good = make_controller("computed_torque")
-    runs = [Run(controller=wild, reference=THESIS_SLOW), Run(controller=good, reference=THESIS_SLOW)]
+    runs = [
+        Run(controller=wild, reference=THESIS_SLOW),
+        Run(controller=good, reference=THESIS_SLOW),
+    ]
     out = simulate_batch(runs, cfg, warn=False)
     assert out.status.tolist()[0] != 0 and out.status[1] == 0
     assert np.isfinite(out.fail_time[0]) and np.isnan(out.metrics["rms_error"][0]).all()

@@ -20,10 +20,10 @@ def _sincos_many(x):
 
 def test_polynomial_sincos_matches_libm_to_a_few_ulp():
     rng = np.random.default_rng(0)
-    x = np.concatenate([rng.uniform(-4, 4, 200_000), rng.uniform(-1e4, 1e4, 50_000),
-                        np.array([0.0, np.pi / 4, -np.pi / 4, np.pi / 2, np.pi, 1e-300])])  # fmt: skip
+    special = np.array([0.0, np.pi / 4, -np.pi / 4, np.pi / 2, np.pi, 1e-300])
+    x = np.concatenate([rng.uniform(-4, 4, 200_000), rng.uniform(-1e4, 1e4, 50_000), special])
     s, c = _sincos_many(x)
-    assert np.abs(s - np.sin(x)).max() < 2.5e-16 * max(1.0, 1.0)
+    assert np.abs(s - np.sin(x)).max() < 2.5e-16
     assert np.abs(c - np.cos(x)).max() < 2.5e-16
     big = np.abs(x) > 100
     assert np.abs(s[big] - np.sin(x[big])).max() < 1e-12  # range reduction stays accurate

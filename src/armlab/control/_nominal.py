@@ -6,9 +6,8 @@ A controller's own model of the arm occupies rows 0-8 of its parameter matrix ``
 
 from __future__ import annotations
 
-from armlab.numerics import inline_jit
-
 from armlab.model.dynamics import sgn
+from armlab.numerics import inline_jit
 
 N_NOMINAL = 9
 

@@ -85,6 +85,14 @@ class Controller:
         """Initial controller state from q0 (rad), qd0 (rad/s) and ref0 (6,) at t = 0."""
         return np.zeros(len(self.state_names))
 
+    def compiled_law(self) -> Callable:
+        """The numba law this instance runs (default: the class's ``law``).
+
+        A class may have several laws (e.g. one per switching function) so that each
+        compiled loop contains only the arithmetic it needs; one batch runs one law.
+        """
+        return type(self).law
+
     def boundary(self) -> np.ndarray:
         """Boundary-layer width per joint (rad/s); NaN when there is no sliding variable."""
         return np.full(2, np.nan)

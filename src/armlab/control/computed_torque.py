@@ -14,10 +14,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from armlab.numerics import inline_jit
 
 from armlab.control._nominal import nominal_torque
 from armlab.control.base import Controller, pair, register
+from armlab.numerics import inline_jit
 
 
 @inline_jit

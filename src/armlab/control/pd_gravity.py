@@ -16,11 +16,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from armlab.numerics import inline_jit
 
 from armlab.control._nominal import nominal_gravity
 from armlab.control.base import Controller, pair, register
 from armlab.control.smc import max_inverse_inertia
+from armlab.numerics import inline_jit
 
 
 @inline_jit

@@ -15,43 +15,58 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from armlab.numerics import inline_jit
 
 from armlab.control._nominal import nominal_torque
 from armlab.control.base import Controller, pair, register
 from armlab.errors import ParameterError
 from armlab.model.dynamics import sgn
+from armlab.numerics import inline_jit
 
 SWITCHES = ("sign", "sat", "tanh")
 
 
 @inline_jit
 def switch(x: float, mode: float) -> float:
-    """``sign(x)`` (mode 0), ``sat(x)`` (mode 1) or ``tanh(x)`` (mode 2)."""
-    if mode == 0.0:
-        return sgn(x)
-    if mode == 1.0:
-        return min(max(x, -1.0), 1.0)
-    return math.tanh(x)
+    """``sign(x)`` (mode 0) or ``sat(x)`` (mode 1), branch-free."""
+    return sgn(x) if mode == 0.0 else min(max(x, -1.0), 1.0)
 
 
 @inline_jit
-def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
-        r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
-    """SMC law; ``P`` rows: nominal (0-8), lambda (9, 10), K (11, 12), phi (13, 14), mode (15)."""
+def _surface_and_nominal(P, i, q1, q2, qd1, qd2, c1, s2, c2, c12, r1, r2, rd1, rd2, rdd1, rdd2):
+    """``s = edot + lambda e`` and ``Mhat (qdd_ref + lambda edot) + Chat qd + Ghat``."""
     lam1 = P[9, i]
     lam2 = P[10, i]
     e1 = r1 - q1
     e2 = r2 - q2
     ed1 = rd1 - qd1
     ed2 = rd2 - qd2
-    sv1 = ed1 + lam1 * e1
-    sv2 = ed2 + lam2 * e2
     n1, n2 = nominal_torque(P, i, c1, s2, c2, c12, qd1, qd2, qd1, qd2,
                             rdd1 + lam1 * ed1, rdd2 + lam2 * ed2)  # fmt: skip
+    return ed1 + lam1 * e1, ed2 + lam2 * e2, n1, n2
+
+
+@inline_jit
+def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
+        r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
+    """SMC law (sign or sat); ``P`` rows: nominal (0-8), lambda (9, 10), K (11, 12),
+    phi (13, 14), mode (15: 0 sign, 1 sat)."""
+    sv1, sv2, n1, n2 = _surface_and_nominal(P, i, q1, q2, qd1, qd2, c1, s2, c2, c12,
+                                            r1, r2, rd1, rd2, rdd1, rdd2)  # fmt: skip
     mode = P[15, i]
     w1 = P[11, i] * switch(sv1 / P[13, i], mode)
     w2 = P[12, i] * switch(sv2 / P[14, i], mode)
+    return n1 + w1, n2 + w2, w1, w2, sv1, sv2, math.nan, math.nan
+
+
+@inline_jit
+def law_tanh(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
+             r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
+    """SMC law with ``tanh(s / phi)``: its own compiled loop, so that the sign/sat loop
+    never evaluates the scalar libm ``tanh`` (a vectorised loop computes both branches)."""
+    sv1, sv2, n1, n2 = _surface_and_nominal(P, i, q1, q2, qd1, qd2, c1, s2, c2, c12,
+                                            r1, r2, rd1, rd2, rdd1, rdd2)  # fmt: skip
+    w1 = P[11, i] * math.tanh(sv1 / P[13, i])
+    w2 = P[12, i] * math.tanh(sv2 / P[14, i])
     return n1 + w1, n2 + w2, w1, w2, sv1, sv2, math.nan, math.nan
 
 
@@ -105,6 +120,10 @@ class SlidingModeController(Controller):
         return np.concatenate(
             [self.nominal_row(), self.lam, self.K, self.phi, [SWITCHES.index(self.switch)]]
         )
+
+    def compiled_law(self):
+        """``law_tanh`` for ``switch = "tanh"``, else ``law``."""
+        return law_tanh if self.switch == "tanh" else law
 
     def boundary(self) -> np.ndarray:
         """Boundary-layer width per joint (rad/s); with ``sign`` the metric still uses it."""

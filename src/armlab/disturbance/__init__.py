@@ -188,7 +188,8 @@ def term_from_dict(d: Any, where: str = "disturbance") -> Term:
     for key in d:
         if key not in allowed:
             raise ParameterError(
-                f"unknown key `{where}.{key}` for kind {kind!r}; allowed: {', '.join(sorted(allowed))}"
+                f"unknown key `{where}.{key}` for kind {kind!r}; "
+                f"allowed: {', '.join(sorted(allowed))}"
             )
     return cls(**d)
 

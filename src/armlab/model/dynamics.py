@@ -15,6 +15,7 @@ with centre-of-mass offsets, inertias and a tip payload.
 from __future__ import annotations
 
 import numpy as np
+
 from armlab.numerics import inline_jit
 
 PLANT_FIELDS = ("a1", "a2", "a3", "g1", "g2", "b1", "b2", "fc1", "fc2")

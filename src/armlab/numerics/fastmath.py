@@ -42,7 +42,11 @@ def sincos(x: float) -> tuple[float, float]:
     z = ((x - n * _PIO2_1) - n * _PIO2_2) - n * _PIO2_3
     zz = z * z
     sp = z + z * zz * (((((_S0 * zz + _S1) * zz + _S2) * zz + _S3) * zz + _S4) * zz + _S5)
-    cp = 1.0 - 0.5 * zz + zz * zz * (((((_C0 * zz + _C1) * zz + _C2) * zz + _C3) * zz + _C4) * zz + _C5)
+    cp = (
+        1.0
+        - 0.5 * zz
+        + zz * zz * (((((_C0 * zz + _C1) * zz + _C2) * zz + _C3) * zz + _C4) * zz + _C5)
+    )
     k = int(n) & 3
     odd = (k & 1) == 1
     s = cp if odd else sp

@@ -19,8 +19,8 @@ from armlab.control.base import Controller, stack_params
 from armlab.disturbance import NONE, Disturbance, compile_disturbances
 from armlab.errors import ParameterError, SamplingWarning, SimulationError
 from armlab.model import TwoLinkArm
-from armlab.sim import loop as L
 from armlab.model.dynamics import plant_row
+from armlab.sim import loop as L
 from armlab.sim.kernels import loop_module
 from armlab.sim.result import SimulationResult
 from armlab.trajectory.reference import Reference
@@ -160,6 +160,9 @@ class BatchResult:
         recorded (``record_stride > 0``), else empty.
     final_controller_state : (n_state, N) -- controller state at t_final, rows
         ``state_names`` of the controller class (one zero row if it has none).
+    reference_table : (n_ref, n_samples, 6) and reference_index : (N,) -- the distinct
+        references at the control instants (q1, q2, qd1, qd2, qdd1, qdd2) and which one
+        each run used.
     """
 
     metrics: dict[str, np.ndarray]
@@ -170,6 +173,8 @@ class BatchResult:
     t: np.ndarray
     trajectories: np.ndarray
     final_controller_state: np.ndarray | None = None
+    reference_table: np.ndarray | None = None
+    reference_index: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -234,11 +239,13 @@ def simulate_batch(
     if len(runs) == 0:
         raise ParameterError("`runs` is empty: give at least one run")
     ctrl_cls = type(runs[0].controller)
+    law = runs[0].controller.compiled_law()
     for k, r in enumerate(runs):
-        if type(r.controller) is not ctrl_cls:
+        if type(r.controller) is not ctrl_cls or r.controller.compiled_law() is not law:
             raise ParameterError(
-                f"`runs[{k}].controller` is {type(r.controller).__name__}; one batch takes "
-                f"one controller class ({ctrl_cls.__name__})"
+                f"`runs[{k}].controller` is {r.controller.to_dict()}; one batch runs one "
+                f"compiled law (that of {runs[0].controller.to_dict()}): split the batch by "
+                f"controller type (and, for `smc`, by `switch` = tanh or not)"
             )
     if record_stride < 0:
         raise ParameterError(f"`record_stride` must be >= 0, got {record_stride}")
@@ -313,14 +320,15 @@ def simulate_batch(
     fail = np.full((5, n), np.nan)
     limits = np.array([config.q_limit, config.qd_limit])
 
-    kernel = loop_module(ctrl_cls.law).run_batch
-    if threads is not None:
-        import numba
+    kernel = loop_module(law).run_batch
+    import numba
 
+    if threads is not None:
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     kernel(
         plant, cpar, cstate, x0, ref, ref_idx, cd.dtab, cd.dtab_idx, cd.dpar, seeds, cd.dflags,
         tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, stride, rec, acc, status, fail,
+        numba.get_num_threads(),
     )  # fmt: skip
 
     metrics = _finish_metrics(acc, config, n_ctrl, k_after, status, runs)
@@ -333,6 +341,8 @@ def simulate_batch(
         t=t_samples[::stride][:n_rec] if n_rec else np.empty(0),
         trajectories=rec,
         final_controller_state=cstate,
+        reference_table=ref,
+        reference_index=ref_idx,
     )
 
 
@@ -423,7 +433,8 @@ def simulate(
         raise SimulationError(f"simulation {out.message(0)}")
     rec = out.trajectories[:, :, 0]
     t = out.t
-    qr, qdr, qddr = reference.evaluate(t)
+    table = out.reference_table[0]
+    qr, qdr, qddr = table[:, 0:2], table[:, 2:4], table[:, 4:6]
 
     def two(a: int) -> np.ndarray:
         return np.ascontiguousarray(rec[a : a + 2].T)

@@ -478,17 +478,25 @@ def _run_block(
         x0[3, i] = W[_W2 + j]
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, nogil=True, error_model="numpy")
 def run_batch(
     plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
     tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status, fail,
+    n_threads,
 ):  # fmt: skip
-    """Run N arms; see the module docstring.  ``x0`` is overwritten with the final state."""
+    """Run N arms; see the module docstring.  ``x0`` is overwritten with the final state.
+
+    Blocks hold at most ``BLOCK`` arms; fewer arms than ``BLOCK`` per thread are split
+    evenly (in multiples of 8, the widest SIMD width) so that every thread has work.  An
+    arm's arithmetic does not depend on its block, so results do not either.
+    """
     n = plant.shape[1]
-    n_blocks = (n + BLOCK - 1) // BLOCK
+    per_thread = (n + n_threads - 1) // n_threads
+    size = min(BLOCK, max(8, (per_thread + 7) // 8 * 8))
+    n_blocks = (n + size - 1) // size
     for b in prange(n_blocks):
-        i0 = b * BLOCK
-        i1 = min(n, i0 + BLOCK)
+        i0 = b * size
+        i1 = min(n, i0 + size)
         _run_block(
             i0, i1, plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
             tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status,
