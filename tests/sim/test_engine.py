@@ -184,3 +184,20 @@ def test_results_are_frozen_and_export(tmp_path):
 
     back = pd.read_parquet(tmp_path / "a.parquet")
     np.testing.assert_array_equal(back["q1"].to_numpy(), res.q[:, 0])
+
+
+def test_one_batch_of_the_seven_thesis_cases_equals_their_single_runs():
+    from armlab.scenarios import THESIS_CASES, load_scenario
+
+    scenarios = [
+        load_scenario(n).with_overrides({"sim.t_final": 1.0, "sim.transient": 0.5})
+        for n in THESIS_CASES
+    ]
+    assert len(scenarios) == 7
+    cfg = scenarios[0].sim_config()
+    batch = simulate_batch([s.to_run() for s in scenarios], cfg, record_stride=1)
+    for k, sc in enumerate(scenarios):
+        one = sc.simulate()
+        for row, name in ((0, "q"), (2, "qd"), (6, "tau")):
+            got = batch.trajectories[row : row + 2, :, k].T
+            np.testing.assert_allclose(got, getattr(one, name), rtol=0, atol=1e-12, err_msg=sc.name)

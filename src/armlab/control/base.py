@@ -49,6 +49,16 @@ def pair(name: str, value: Any, *, positive: bool = True, allow_zero: bool = Fal
     return v
 
 
+def scalar(name: str, value: Any, *, unit: str = "", allow_zero: bool = False) -> float:
+    """Validate a scalar parameter: a finite number > 0 (or >= 0), not a bool."""
+    bound = ">= 0" if allow_zero else "> 0"
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    if not ok or value < 0 or (value == 0 and not allow_zero):
+        suffix = f" ({unit})" if unit else ""
+        raise ParameterError(f"`{name}` must be a finite number {bound}{suffix}, got {value!r}")
+    return float(value)
+
+
 @dataclass(frozen=True, kw_only=True)
 class Controller:
     """Base class of all controllers.

@@ -26,9 +26,8 @@ import numpy as np
 from armlab.control import tuning_rule as R
 from armlab.control._nominal import nominal_torque
 from armlab.control._regressor import solve_mass
-from armlab.control.base import Controller, pair, register
+from armlab.control.base import Controller, pair, register, scalar
 from armlab.control.smc import max_inverse_inertia
-from armlab.errors import ParameterError
 from armlab.numerics import inline_jit
 
 
@@ -82,10 +81,7 @@ class NDOBComputedTorque(Controller):
     def __post_init__(self) -> None:
         object.__setattr__(self, "lam", pair("lam", self.lam))
         object.__setattr__(self, "K_s", pair("K_s", self.K_s))
-        v = self.c
-        if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < float("inf"):
-            raise ParameterError(f"`c` must be a finite number > 0, got {v!r}")
-        object.__setattr__(self, "c", float(v))
+        object.__setattr__(self, "c", scalar("c", self.c, unit="1/s"))
 
     def param_row(self) -> np.ndarray:
         return np.concatenate([self.nominal_row(), self.lam, self.K_s, [self.c]])

@@ -27,9 +27,8 @@ import numpy as np
 
 from armlab.control import tuning_rule as R
 from armlab.control._nominal import nominal_torque
-from armlab.control.base import Controller, pair, register
+from armlab.control.base import Controller, pair, register, scalar
 from armlab.control.smc import max_inverse_inertia
-from armlab.errors import ParameterError
 from armlab.numerics import inline_jit
 
 
@@ -92,10 +91,7 @@ class SMCPerturbationEstimation(Controller):
     def __post_init__(self) -> None:
         for f in ("lam", "K", "phi"):
             object.__setattr__(self, f, pair(f, getattr(self, f)))
-        v = self.T_f
-        if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v < float("inf"):
-            raise ParameterError(f"`T_f` must be a finite number >= 0 (s), got {v!r}")
-        object.__setattr__(self, "T_f", float(v))
+        object.__setattr__(self, "T_f", scalar("T_f", self.T_f, unit="s", allow_zero=True))
 
     def param_row(self) -> np.ndarray:
         return np.concatenate([self.nominal_row(), self.lam, self.K, self.phi, [self.T_f]])

@@ -27,9 +27,8 @@ import numpy as np
 from armlab.control import tuning_rule as R
 from armlab.control._nominal import nominal_mass, nominal_torque
 from armlab.control._regressor import solve_mass
-from armlab.control.base import Controller, pair, register
+from armlab.control.base import Controller, pair, register, scalar
 from armlab.control.smc import max_inverse_inertia
-from armlab.errors import ParameterError
 from armlab.numerics import inline_jit
 
 
@@ -83,10 +82,7 @@ class UDE(Controller):
     def __post_init__(self) -> None:
         object.__setattr__(self, "lam", pair("lam", self.lam))
         object.__setattr__(self, "K_s", pair("K_s", self.K_s))
-        v = self.T
-        if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < float("inf"):
-            raise ParameterError(f"`T` must be a finite number > 0 (s), got {v!r}")
-        object.__setattr__(self, "T", float(v))
+        object.__setattr__(self, "T", scalar("T", self.T, unit="s"))
 
     def param_row(self) -> np.ndarray:
         return np.concatenate([self.nominal_row(), self.lam, self.K_s, [self.T]])

@@ -8,6 +8,7 @@ the single run bit for bit.
 from __future__ import annotations
 
 import math
+import time
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -163,6 +164,8 @@ class BatchResult:
     reference_table : (n_ref, n_samples, 6) and reference_index : (N,) -- the distinct
         references at the control instants (q1, q2, qd1, qd2, qdd1, qdd2) and which one
         each run used.
+    timings : dict -- wall time (s) of ``setup`` (arrays, tables), ``loop`` (the compiled
+        loop, including compilation on a first call) and ``finish`` (metrics).
     """
 
     metrics: dict[str, np.ndarray]
@@ -175,6 +178,7 @@ class BatchResult:
     final_controller_state: np.ndarray | None = None
     reference_table: np.ndarray | None = None
     reference_index: np.ndarray | None = None
+    timings: dict[str, float] = field(default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -235,6 +239,7 @@ def simulate_batch(
     BatchResult
         Metrics accumulated in the loop, status and failure details per run.
     """
+    t_start = time.perf_counter()
     config = config or SimConfig()
     if len(runs) == 0:
         raise ParameterError("`runs` is empty: give at least one run")
@@ -321,6 +326,7 @@ def simulate_batch(
     limits = np.array([config.q_limit, config.qd_limit])
 
     kernel = loop_module(law).run_batch
+    t_loop = time.perf_counter()
     import numba
 
     if threads is not None:
@@ -331,6 +337,7 @@ def simulate_batch(
         numba.get_num_threads(),
     )  # fmt: skip
 
+    t_finish = time.perf_counter()
     metrics = _finish_metrics(acc, config, n_ctrl, k_after, status, runs)
     return BatchResult(
         metrics=metrics,
@@ -343,6 +350,11 @@ def simulate_batch(
         final_controller_state=cstate,
         reference_table=ref,
         reference_index=ref_idx,
+        timings={
+            "setup": t_loop - t_start,
+            "loop": t_finish - t_loop,
+            "finish": time.perf_counter() - t_finish,
+        },
     )
 
 
