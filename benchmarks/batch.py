@@ -132,10 +132,11 @@ def runs_for(n: int, controller) -> list[Run]:
             for m in m1]  # fmt: skip
 
 
-def time_batch(runs, cfg) -> float:
+def time_batch(runs, cfg) -> tuple[float, float]:
+    """Wall time (s) of ``simulate_batch``: (whole call, compiled loop alone)."""
     t0 = time.perf_counter()
-    simulate_batch(runs, cfg, warn=False)
-    return time.perf_counter() - t0
+    out = simulate_batch(runs, cfg, warn=False)
+    return time.perf_counter() - t0, out.timings["loop"]
 
 
 FIRST = (
@@ -171,17 +172,19 @@ def main() -> None:
           f"({steps} arm-steps per arm)")  # fmt: skip
     simulate_batch(runs_for(8, smc), cfg, warn=False)
     straightforward(np.full(4, 0.7), 10, cfg.dt, np.empty(4))
-    print(f"{'N':>8s} {'armlab arm-steps/s':>20s} {'straightforward':>16s} {'ratio':>7s}")
+    print("arm-steps/s; 'loop' times the compiled loop alone, 'call' the whole simulate_batch")
+    print(f"{'N':>8s} {'armlab loop':>12s} {'armlab call':>12s} {'straightforward':>16s} "
+          f"{'ratio loop':>11s}")  # fmt: skip
     for n in (1_000, 10_000) if args.quick else (1_000, 10_000, 100_000):
         runs = runs_for(n, smc)
-        t_arm = min(time_batch(runs, cfg) for _ in range(2))
+        t_call, t_loop = min(time_batch(runs, cfg) for _ in range(2))
         m1 = np.linspace(0.5, 1.5, n)
         out = np.empty(n)
         t0 = time.perf_counter()
         straightforward(m1, steps, cfg.dt, out)
         t_sf = time.perf_counter() - t0
-        r_arm, r_sf = n * steps / t_arm, n * steps / t_sf
-        print(f"{n:8d} {r_arm:20.4g} {r_sf:16.4g} {r_arm / r_sf:6.2f}x")
+        r_loop, r_call, r_sf = n * steps / t_loop, n * steps / t_call, n * steps / t_sf
+        print(f"{n:8d} {r_loop:12.4g} {r_call:12.4g} {r_sf:16.4g} {r_loop / r_sf:10.2f}x")
 
     with tempfile.TemporaryDirectory() as tmp:
         cold = first_result(tmp)
@@ -189,12 +192,12 @@ def main() -> None:
     print(f"time to first result (N = 1000, import + compile + run): empty cache {cold:.1f} s, "
           f"warm cache {warm:.1f} s")  # fmt: skip
 
-    print(f"\n{'controller':18s} {'arm-steps/s at N = 10,000':>26s}")
+    print(f"\n{'controller':18s} {'loop arm-steps/s, N = 10,000':>26s}")
     for name in available():
         ctrl = make_controller(name)
         runs = [Run(controller=ctrl, reference=THESIS_SLOW)] * 10_000
         simulate_batch(runs[:8], cfg, warn=False)
-        t = min(time_batch(runs, cfg) for _ in range(2))
+        t = min(time_batch(runs, cfg)[1] for _ in range(2))
         print(f"{name:18s} {10_000 * steps / t:26.4g}")
     print("float32: not offered (the loop is float64 only)")
 
