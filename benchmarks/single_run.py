@@ -68,7 +68,8 @@ def main() -> None:
     run = Run(controller=ctrl, reference=THESIS_SLOW, disturbance=THESIS_SET_1)
     simulate_batch([run], cfg)  # compile / load cache
 
-    t_loop = best_of(lambda: simulate_batch([run], cfg))
+    t_call = best_of(lambda: simulate_batch([run], cfg))
+    t_loop = min(simulate_batch([run], cfg).timings["loop"] for _ in range(3))
     t_sim = best_of(lambda: simulate(ARM, ctrl, THESIS_SLOW, THESIS_SET_1, config=cfg))
 
     from scipy.integrate import solve_ivp
@@ -94,14 +95,16 @@ def main() -> None:
     t_plain = best_of(lambda: plain(n_plain), repeat=1)
 
     rate_loop = steps / t_loop
+    rate_call = steps / t_call
     rate_sim = steps / t_sim
     rate_ivp = ivp_steps / t_ivp
     rate_plain = n_plain / t_plain
     print(f"thesis run: {cfg.t_final:g} s, dt = {cfg.dt:g} s, control {cfg.control_rate:g} Hz, "
           f"{steps} arm-steps")  # fmt: skip
-    print(f"{'method':34s} {'arm-steps/s':>12s} {'vs plain Python':>16s}")
+    print(f"{'method (one arm, one core)':34s} {'arm-steps/s':>12s} {'vs plain Python':>16s}")
     rows = [
-        ("armlab compiled loop (no recording)", rate_loop),
+        ("armlab compiled loop alone", rate_loop),
+        ("armlab simulate_batch([run])", rate_call),
         ("armlab simulate() (full result)", rate_sim),
         ("SciPy solve_ivp RK45 (max_step=dt)", rate_ivp),
         ("plain Python RK4 loop", rate_plain),
