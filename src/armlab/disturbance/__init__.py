@@ -243,6 +243,15 @@ def compile_disturbances(
     """Compile one :class:`Disturbance` per arm for a run of ``n_steps`` RK4 steps of ``h`` s."""
     from armlab.sim import loop as L
 
+    first: dict[int, int] = {}
+    index = np.empty(len(dists), dtype=np.int64)
+    for k, d in enumerate(dists):
+        index[k] = first.setdefault(id(d), len(first))
+    if len(first) < len(dists):  # arms sharing a Disturbance object: compile it once
+        distinct = list({id(d): d for d in dists}.values())
+        one = compile_disturbances(distinct, h=h, n_steps=n_steps)
+        dpar = np.ascontiguousarray(one.dpar[:, :, index])
+        return CompiledDisturbances(dpar, one.dtab, one.dtab_idx[index].copy(), one.dflags)
     n = len(dists)
     dpar = np.zeros((len(L.DIST_FIELDS), 2, n))
     dpar[L.D_UNI_HOLD] = 1.0

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from armlab.control.base import Controller, stack_params
+from armlab.control.base import Controller
 from armlab.disturbance import NONE, Disturbance, compile_disturbances
 from armlab.errors import ParameterError, SamplingWarning, SimulationError
 from armlab.model import TwoLinkArm
@@ -283,13 +283,12 @@ def simulate_batch(
         ref[k, :, 2:4] = qdr
         ref[k, :, 4:6] = qddr
 
-    plant = np.ascontiguousarray(np.stack([plant_row(r.plant) for r in runs], axis=1))
-    cpar = stack_params([r.controller for r in runs])
+    plant = _columns([r.plant for r in runs], plant_row)
+    cpar = _columns([r.controller for r in runs], lambda c: c.param_row())
     n_state = max(1, len(ctrl_cls.state_names))
     cstate = np.zeros((n_state, n))
     x0 = np.empty((4, n))
     tau_max = np.empty((2, n))
-    phi = np.empty((2, n))
     seeds = np.empty(n, dtype=np.uint64)
     for k, r in enumerate(runs):
         q0 = _pair("q0", r.q0)
@@ -302,11 +301,11 @@ def simulate_batch(
         if np.any(lim <= 0):
             raise ParameterError(f"`torque_limit` must be > 0, got {r.torque_limit!r}")
         tau_max[:, k] = lim
-        b = np.asarray(r.controller.boundary(), dtype=float)
-        phi[:, k] = np.where(np.isnan(b), np.inf, b)
         if not (isinstance(r.seed, int | np.integer) and 0 <= int(r.seed) < 2**64):
             raise ParameterError(f"`seed` must be an integer in [0, 2**64), got {r.seed!r}")
         seeds[k] = np.uint64(int(r.seed))
+    boundary = _columns([r.controller for r in runs], lambda c: c.boundary())
+    phi = np.where(np.isnan(boundary), np.inf, boundary)
     if not np.all(np.isfinite(x0)):
         raise ParameterError("`q0` / `qd0` must be finite")
     cd = compile_disturbances([r.disturbance for r in runs], h=h, n_steps=n_ctrl * n_sub)
@@ -338,7 +337,7 @@ def simulate_batch(
     )  # fmt: skip
 
     t_finish = time.perf_counter()
-    metrics = _finish_metrics(acc, config, n_ctrl, k_after, status, runs)
+    metrics = _finish_metrics(acc, config, n_ctrl, k_after, status, np.isnan(boundary.T))
     return BatchResult(
         metrics=metrics,
         status=status,
@@ -358,7 +357,22 @@ def simulate_batch(
     )
 
 
-def _finish_metrics(acc, config, n_ctrl, k_after, status, runs) -> dict[str, np.ndarray]:
+def _columns(objects: Sequence[Any], column: Any) -> np.ndarray:
+    """``np.stack([column(o) for o in objects], axis=1)``, calling ``column`` once per
+    distinct object (runs of a batch usually share their plant and controller objects)."""
+    first: dict[int, int] = {}
+    distinct: list[np.ndarray] = []
+    index = np.empty(len(objects), dtype=np.int64)
+    for k, o in enumerate(objects):
+        j = first.get(id(o))
+        if j is None:
+            j = first[id(o)] = len(distinct)
+            distinct.append(np.asarray(column(o), dtype=np.float64))
+        index[k] = j
+    return np.ascontiguousarray(np.stack(distinct, axis=1)[:, index])
+
+
+def _finish_metrics(acc, config, n_ctrl, k_after, status, no_layer) -> dict[str, np.ndarray]:
     """Turn the loop's accumulators (11, 2, N) into metrics (N, 2), as :mod:`armlab.metrics`."""
     a = {name: acc[k].T for k, name in enumerate(L.ACC_FIELDS)}
     n_samples = n_ctrl + 1
@@ -370,7 +384,6 @@ def _finish_metrics(acc, config, n_ctrl, k_after, status, runs) -> dict[str, np.
     t_end = n_ctrl * period
     reach = np.where(last < 0, 0.0, last + period)
     reach = np.where(last >= t_end - 0.5 * period, np.nan, reach)
-    no_layer = np.array([np.isnan(np.asarray(r.controller.boundary(), float)) for r in runs])
     reach = np.where(no_layer, np.nan, reach)
     out = {
         "rms_error": np.sqrt(a["sum_e2"] / n_samples),
