@@ -33,6 +33,7 @@ import numpy as np
 
 from armlab.batch.study import RandomVar, Study, load_study
 from armlab.errors import ArmlabError, ScenarioError
+from armlab.files import atomic_write
 
 __all__ = ["Plan", "ResumeError", "load_plan", "make_plan", "run_chunk", "run_sweep"]
 
@@ -551,21 +552,12 @@ def write_table_atomic(table, path: Path, metadata: dict[bytes, bytes] | None = 
 
     if metadata:
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **metadata})
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        pq.write_table(table, tmp)
-        with open(tmp, "rb") as f:
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    atomic_write(path, lambda p: pq.write_table(table, p), fsync=True)
 
 
 def write_text_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    """Write ``text`` to ``path`` atomically."""
+    atomic_write(path, lambda p: p.write_text(text, encoding="utf-8"))
 
 
 def _chunk_ok(plan: Plan, path: Path, chunk: int) -> bool:
@@ -588,7 +580,7 @@ def _prepare_out(plan: Plan, out: Path, resume: bool) -> list[int]:
     """Create / check ``out`` and return the chunks still to run."""
     out.mkdir(parents=True, exist_ok=True)
     (out / CHUNKS).mkdir(exist_ok=True)
-    for tmp in (out / CHUNKS).glob(".chunk_*.tmp"):  # left by a killed writer
+    for tmp in (out / CHUNKS).glob(".chunk_*.tmp*"):  # left by a killed writer
         tmp.unlink(missing_ok=True)
     man_path = out / MANIFEST
     existing = sorted((out / CHUNKS).glob("chunk_*.parquet"))

@@ -15,7 +15,6 @@ from __future__ import annotations
 import functools
 import json
 import math
-import os
 import sys
 import tomllib
 import warnings
@@ -26,6 +25,7 @@ from typing import Annotated, Any
 import typer
 
 from armlab.errors import ArmlabError, SamplingWarning
+from armlab.files import atomic_write
 
 app = typer.Typer(
     name="armlab",
@@ -87,19 +87,6 @@ def _out_dir(out: Path) -> Path:
         raise ArmlabError(f"--out {out}: exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
     return out
-
-
-def atomic_write(path: Path, write: Callable[[Path], Any]) -> Path:
-    """Call ``write(tmp)`` for a temporary file next to ``path``, then rename it to ``path``."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
 
 
 def atomic_text(path: Path, text: str) -> Path:

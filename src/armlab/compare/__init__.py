@@ -19,7 +19,6 @@ so that the start-up torque steps do not hide the steady behaviour.
 from __future__ import annotations
 
 import dataclasses
-import os
 import sys
 import warnings
 from collections.abc import Sequence
@@ -32,6 +31,7 @@ from armlab.compare import metrics_extra as mx
 from armlab.control import available, make_controller
 from armlab.control.tuning_rule import rule_params
 from armlab.errors import ParameterError, SamplingWarning, SimulationError
+from armlab.files import atomic_write
 
 __all__ = ["COLUMNS", "THESIS_SET", "rule_controller", "run_comparison", "run_one"]
 
@@ -200,7 +200,7 @@ def run_comparison(
                       f"RMS error after transient {err:.3g} rad", file=sys.stderr)  # fmt: skip
         if plots and results:
             png = out / f"{sc.name}.png"
-            _atomic(png, lambda p, r=results, s=sc: plot_overlay(r, s.name, p))
+            atomic_write(png, lambda p, r=results, s=sc: plot_overlay(r, s.name, p))
             figures[sc.name] = png.name
     df = pd.DataFrame(rows)
     score = df[["rms_error_after_1", "rms_error_after_2"]].mean(axis=1)
@@ -210,17 +210,7 @@ def run_comparison(
     cols += [f"{c}_{j}" for c in COLUMNS for j in (1, 2)]
     cols += ["stationary_hold", "holds_still", "warning", "message"]
     df = df[cols]
-    _atomic(out / "comparison.csv", lambda p: df.to_csv(p, index=False, float_format="%.6g"))
+    atomic_write(out / "comparison.csv", lambda p: df.to_csv(p, index=False, float_format="%.6g"))
     md = out / "comparison.md"
-    _atomic(md, lambda p: p.write_text(write_markdown(df, names, scs, figures)))
+    atomic_write(md, lambda p: p.write_text(write_markdown(df, names, scs, figures)))
     return md
-
-
-def _atomic(path: Path, write) -> None:
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()

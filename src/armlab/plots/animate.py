@@ -8,7 +8,6 @@ fixed palette keeps the file small and every frame the same colours.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -157,15 +156,13 @@ def animate(
         d.text((size - 110, 8), f"t = {t[k]:6.2f} s", fill=5)
         frames.append(im)
 
-    out = Path(out)
-    tmp = out.with_name(f".{out.stem}.{os.getpid()}.tmp{out.suffix or '.gif'}")
-    try:
-        frames[0].save(
-            tmp, format="GIF", save_all=True, append_images=frames[1:],
-            duration=max(20, int(round(1000.0 / fps))), loop=0, optimize=False,
-        )  # fmt: skip
-        os.replace(tmp, out)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return out
+    from armlab.files import atomic_write
+
+    duration_ms = max(20, int(round(1000.0 / fps)))
+    return atomic_write(
+        out,
+        lambda p: frames[0].save(
+            p, format="GIF", save_all=True, append_images=frames[1:], duration=duration_ms,
+            loop=0, optimize=False,
+        ),
+    )  # fmt: skip

@@ -392,7 +392,7 @@ def _sampling_figure(runs: dict[str, RunOutput]):
 
 
 def _save(fig, out: Path, stem: str, svg: bool) -> list[str]:
-    from armlab.cli.app import atomic_write
+    from armlab.files import atomic_write
 
     names = [f"{stem}.png"]
     atomic_write(out / names[0], lambda p: fig.savefig(p, dpi=100, format="png"))
@@ -876,7 +876,7 @@ def _write_report(
 def _metrics_csv(out: Path, runs: dict[str, RunOutput]) -> Path:
     import pandas as pd
 
-    from armlab.cli.app import atomic_write
+    from armlab.files import atomic_write
     from armlab.metrics import flatten
 
     rows = []
