@@ -462,7 +462,7 @@ def simulate(
     qr, qdr, qddr = table[:, 0:2], table[:, 2:4], table[:, 4:6]
 
     def two(a: int) -> np.ndarray:
-        return np.ascontiguousarray(rec[a : a + 2].T)
+        return rec[a : a + 2].T  # (n, 2) view: column k is contiguous
 
     tau, tau_sw = two(6), two(8)
     meta = {
