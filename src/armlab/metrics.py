@@ -358,6 +358,20 @@ def hf_torque_share(t: np.ndarray, tau: np.ndarray, f_cut: float = 10.0) -> np.n
 # --------------------------------------------------------------------------- sliding
 
 
+def settle_time(t: np.ndarray, outside: np.ndarray) -> float:
+    """Time from ``t[0]`` after which ``outside`` is False for the rest of the run (s).
+
+    ``t[j + 1] - t[0]`` for the last sample ``j`` that is outside; 0 if none is; ``inf`` if
+    the last sample is outside (it never settles).
+    """
+    bad = np.flatnonzero(outside)
+    if bad.size == 0:
+        return 0.0
+    if bad[-1] == t.size - 1:
+        return float("inf")
+    return float(t[bad[-1] + 1] - t[0])
+
+
 def reaching_time(t: np.ndarray, s: np.ndarray, phi: float | np.ndarray) -> np.ndarray:
     """Time from the start after which ``|s| <= phi`` holds for the rest of the run.
 
@@ -386,14 +400,8 @@ def reaching_time(t: np.ndarray, s: np.ndarray, phi: float | np.ndarray) -> np.n
         if np.isnan(sj).any():
             out[j] = np.nan
             continue
-        outside = np.flatnonzero(np.abs(sj) > p[j])
-        if outside.size == 0:
-            out[j] = 0.0
-        elif outside[-1] == t.size - 1:
-            out[j] = np.nan
-        else:
-            out[j] = t[outside[-1] + 1] - t[0]
-    return out
+        out[j] = settle_time(t, np.abs(sj) > p[j])
+    return np.where(np.isinf(out), np.nan, out)
 
 
 # --------------------------------------------------------------------------- summary

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from armlab.errors import ParameterError
-from armlab.metrics import hf_filter_sos, torque_variation_rate
+from armlab.metrics import hf_filter_sos, settle_time, torque_variation_rate
 
 __all__ = [
     "HOLD_QD_RMS",
@@ -134,16 +134,7 @@ def settling_time(t, e, band: float, t_from: float = 0.0) -> np.ndarray:
     t, m = _window(t, t_from)
     e = _series("e", e, t.size)
     tw, ew = t[m], e[m]
-    out = np.empty(2)
-    for j in range(2):
-        bad = np.flatnonzero(np.abs(ew[:, j]) > band)
-        if bad.size == 0:
-            out[j] = 0.0
-        elif bad[-1] == tw.size - 1:
-            out[j] = np.inf
-        else:
-            out[j] = tw[bad[-1] + 1] - tw[0]
-    return out
+    return np.array([settle_time(tw, np.abs(ew[:, j]) > band) for j in range(2)])
 
 
 def overshoot(q, q_start, q_end) -> np.ndarray:

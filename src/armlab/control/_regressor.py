@@ -34,6 +34,24 @@ def regressor(c1, s2, c2, c12, qd1, qd2, v1, v2, a1, a2, g):
 
 
 @inline_jit
+def sliding_regressor(P, i, q1, q2, qd1, qd2, c1, s2, c2, c12, r1, r2, rd1, rd2, rdd1, rdd2):
+    """``s = edot + lambda e`` and ``Y(q, qd, qd_r, qdd_r)`` of the reference velocity
+    ``qd_r = qd_ref + lambda e`` (Slotine & Li 1987), for laws whose ``P`` holds lambda in
+    rows 9, 10 and g in row 18.  Returns ``(s1, s2, y11 .. y15, y21 .. y25)``."""
+    lam1 = P[9, i]
+    lam2 = P[10, i]
+    e1 = r1 - q1
+    e2 = r2 - q2
+    ed1 = rd1 - qd1
+    ed2 = rd2 - qd2
+    y11, y12, y13, y14, y15, y21, y22, y23, y24, y25 = regressor(
+        c1, s2, c2, c12, qd1, qd2, rd1 + lam1 * e1, rd2 + lam2 * e2,
+        rdd1 + lam1 * ed1, rdd2 + lam2 * ed2, P[18, i],
+    )  # fmt: skip
+    return ed1 + lam1 * e1, ed2 + lam2 * e2, y11, y12, y13, y14, y15, y21, y22, y23, y24, y25
+
+
+@inline_jit
 def solve_mass(P, i, c2, b1, b2):
     """``Mhat(q)^-1 b`` with the nominal inertia in rows 0-2 of ``P`` (explicit 2x2 inverse)."""
     m11, m12, m22 = nominal_mass(P, i, c2)

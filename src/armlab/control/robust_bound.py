@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armlab.control import tuning_rule as R
-from armlab.control._regressor import regressor
+from armlab.control._regressor import sliding_regressor
 from armlab.control.base import Controller, pair, register
 from armlab.control.smc import max_inverse_inertia
 from armlab.errors import ParameterError
@@ -41,16 +41,9 @@ def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
         r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
     """Robust bound; ``P``: nominal (0-8), lambda (9, 10), K (11, 12), phi0 (13-17), g (18),
     gamma (19), sigma (20), eps (21).  ``X``: rho_hat (0)."""
-    e1 = r1 - q1
-    e2 = r2 - q2
-    ed1 = rd1 - qd1
-    ed2 = rd2 - qd2
-    sv1 = ed1 + P[9, i] * e1
-    sv2 = ed2 + P[10, i] * e2
-    y11, y12, y13, y14, y15, y21, y22, y23, y24, y25 = regressor(
-        c1, s2, c2, c12, qd1, qd2, rd1 + P[9, i] * e1, rd2 + P[10, i] * e2,
-        rdd1 + P[9, i] * ed1, rdd2 + P[10, i] * ed2, P[18, i],
-    )  # fmt: skip
+    sv1, sv2, y11, y12, y13, y14, y15, y21, y22, y23, y24, y25 = sliding_regressor(
+        P, i, q1, q2, qd1, qd2, c1, s2, c2, c12, r1, r2, rd1, rd2, rdd1, rdd2
+    )
     w1 = y11 * sv1 + y21 * sv2
     w2 = y12 * sv1 + y22 * sv2
     w3 = y13 * sv1 + y23 * sv2
