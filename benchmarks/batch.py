@@ -6,10 +6,14 @@ loop).  Prints, timed in this run on this machine:
 * armlab's batch loop for the thesis SMC at N = 1,000, 10,000 and 100,000 (float64);
 * a straightforward per-arm numba kernel (one arm's whole time loop per ``prange``
   iteration, libm sin/cos, no metrics) at the same N, and the ratio;
+* on an AVX-512 machine, the largest N again with 256-bit vectors (``ARMLAB_WIDE_VECTORS=0``,
+  see :mod:`armlab.numerics.target`), both kernels;
 * the time to first result including compilation, with an empty and with a warm cache;
 * the throughput of every registered controller at N = 10,000.
 
-    python benchmarks/batch.py [--t-final 0.2] [--quick]
+Both kernels are compiled in this process with the same compiler settings.
+
+    python benchmarks/batch.py [--t-final 0.2] [--quick] [--sizes N ...] [--no-extras]
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from numba import njit, prange
 from armlab.control import available, make_controller
 from armlab.errors import SamplingWarning
 from armlab.model import TwoLinkArm
+from armlab.numerics.target import vector_width_bits
 from armlab.sim import Run, SimConfig, simulate_batch
 from armlab.trajectory import THESIS_SLOW
 
@@ -162,29 +167,45 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--t-final", type=float, default=0.2, help="simulated seconds per run")
     ap.add_argument("--quick", action="store_true", help="N up to 10,000 only")
+    ap.add_argument("--sizes", type=int, nargs="*", help="the N to time (default 1k 10k 100k)")
+    ap.add_argument("--no-extras", action="store_true",
+                    help="only the throughput table (no first-result, width or controller runs)")
     args = ap.parse_args()
     warnings.simplefilter("ignore", SamplingWarning)
     cfg = SimConfig(t_final=args.t_final, transient=0.0)
     steps = cfg.n_ctrl * cfg.n_sub
     smc = make_controller("smc")
     print(f"machine: {os.cpu_count()} cores, numba {numba.__version__}, "
-          f"{numba.get_num_threads()} threads; run = {args.t_final:g} s at dt = {cfg.dt:g} s "
-          f"({steps} arm-steps per arm)")  # fmt: skip
+          f"{numba.get_num_threads()} threads, {vector_width_bits()}-bit vectors; "
+          f"run = {args.t_final:g} s at dt = {cfg.dt:g} s ({steps} arm-steps per arm)")  # fmt: skip
     simulate_batch(runs_for(8, smc), cfg, warn=False)
     straightforward(np.full(4, 0.7), 10, cfg.dt, np.empty(4))
     print("arm-steps/s; 'loop' times the compiled loop alone, 'call' the whole simulate_batch")
     print(f"{'N':>8s} {'armlab loop':>12s} {'armlab call':>12s} {'straightforward':>16s} "
           f"{'ratio loop':>11s}")  # fmt: skip
-    for n in (1_000, 10_000) if args.quick else (1_000, 10_000, 100_000):
+    sizes = args.sizes or ((1_000, 10_000) if args.quick else (1_000, 10_000, 100_000))
+    for n in sizes:
         runs = runs_for(n, smc)
-        t_call, t_loop = min(time_batch(runs, cfg) for _ in range(2))
+        t_call, t_loop = min(time_batch(runs, cfg) for _ in range(3))
         m1 = np.linspace(0.5, 1.5, n)
         out = np.empty(n)
-        t0 = time.perf_counter()
-        straightforward(m1, steps, cfg.dt, out)
-        t_sf = time.perf_counter() - t0
+        t_sf = math.inf
+        for _ in range(2):
+            t0 = time.perf_counter()
+            straightforward(m1, steps, cfg.dt, out)
+            t_sf = min(t_sf, time.perf_counter() - t0)
         r_loop, r_call, r_sf = n * steps / t_loop, n * steps / t_call, n * steps / t_sf
         print(f"{n:8d} {r_loop:12.4g} {r_call:12.4g} {r_sf:16.4g} {r_loop / r_sf:10.2f}x")
+    if args.no_extras:
+        return
+
+    if vector_width_bits() == 512:
+        print("\nthe same with 256-bit vectors (ARMLAB_WIDE_VECTORS=0; compiles its own loops):")
+        env = dict(os.environ, ARMLAB_WIDE_VECTORS="0")
+        cmd = [sys.executable, __file__, "--t-final", str(args.t_final), "--no-extras",
+               "--sizes", str(sizes[-1])]  # fmt: skip
+        lines = subprocess.run(cmd, capture_output=True, text=True, check=True, env=env)
+        print("\n".join("  " + ln for ln in lines.stdout.splitlines()[2:]))
 
     with tempfile.TemporaryDirectory() as tmp:
         cold = first_result(tmp)

@@ -32,11 +32,12 @@ def smc_torque(nominal: TwoLinkArm, q, qd, r, rd, rdd, K, lam, phi, switch):
     return tau_nom + K * w, s
 
 
-def simulate_oracle(plant, nominal, ref, dist, *, q0, t_final, h, n_sub, K, lam, phi, switch):
+def simulate_oracle(plant, nominal, ref, dist, *, q0, t_final, h, n_sub, K, lam, phi, switch,
+                    qd0=(0.0, 0.0)):  # fmt: skip
     """Return sample times, q (n, 2) and tau (n, 2) of the SMC run."""
     n_ctrl = int(round(t_final / (h * n_sub)))
     q = np.array(q0, dtype=float)
-    qd = np.zeros(2)
+    qd = np.array(qd0, dtype=float)
     ts, qs, taus = [], [], []
     for k in range(n_ctrl + 1):
         t = k * h * n_sub

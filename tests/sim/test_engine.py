@@ -58,6 +58,56 @@ def test_compiled_loop_matches_plain_python_oracle(switch, n_sub):
     np.testing.assert_allclose(res.tau[ok], tau[ok], rtol=0, atol=1e-7)
 
 
+def test_large_stage_increments_take_the_exact_sincos_and_match_the_oracle():
+    # qd0 = 60 rad/s with h = 5 ms gives h/2 qd = 0.15 rad > ROT_MAX: the fast RK4 mode
+    # is not valid for this arm, the loop redoes it with a full sincos per stage.
+    from armlab.numerics.fastmath import ROT_MAX
+
+    plant, nominal = TwoLinkArm(m1=1.2), TwoLinkArm()
+    K, lam, phi = np.array([2.0, 2.0]), np.array([1.0, 1.0]), np.array([1.0, 1.0])
+    ctrl = make_controller("smc", nominal=nominal, K=K, lam=lam, phi=phi)
+    h, qd0 = 5e-3, (60.0, -50.0)
+    assert 0.5 * h * qd0[0] > ROT_MAX
+    cfg = SimConfig(t_final=0.3, dt=h, control_rate=1 / h, transient=0.1)
+    res = simulate(plant, ctrl, THESIS_FAST, q0=(0.35, -0.35), qd0=qd0, config=cfg)
+    t, q, _ = simulate_oracle(plant, nominal, THESIS_FAST, lambda t: np.zeros(2),
+                              q0=(0.35, -0.35), qd0=qd0, t_final=0.3, h=h, n_sub=1, K=K,
+                              lam=lam, phi=phi, switch="sat")  # fmt: skip
+    assert np.abs(res.qd).max() > 2 * ROT_MAX / h  # the fallback was needed
+    np.testing.assert_allclose(res.q, q, rtol=0, atol=1e-10)
+    # the same arm among slow ones (one block, mostly fast mode) gives the same bits
+    fast = Run(plant=plant, controller=ctrl, reference=THESIS_FAST, q0=(0.35, -0.35), qd0=qd0)
+    slow = dataclasses.replace(fast, qd0=(0.0, 0.0))
+    batch = simulate_batch([slow] * 9 + [fast] + [slow] * 6, cfg)
+    assert np.array_equal(batch.final_state[9], np.r_[res.q[-1], res.qd[-1]])
+    alone = simulate_batch([slow], cfg)
+    assert np.array_equal(batch.final_state[0], alone.final_state[0])
+
+
+def test_a_batch_may_mix_controllers_and_time_settings():
+    other = SimConfig(t_final=0.3, dt=2e-4, control_rate=2.5e3, transient=0.1)
+    runs = [Run(controller=make_controller(name), reference=THESIS_SLOW, disturbance=THESIS_SET_3)
+            for name in ("smc", "pd_gravity", "smc", "pid")]  # fmt: skip
+    runs[2] = dataclasses.replace(runs[2], controller=make_controller("smc", switch="tanh"))
+    configs = [SHORT, SHORT, other, other]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SamplingWarning)
+        batch = simulate_batch(runs, configs)
+        for k, (r, c) in enumerate(zip(runs, configs, strict=True)):
+            one = simulate_batch([r], c)
+            assert np.array_equal(batch.final_state[k], one.final_state[0])
+            for name in one.metrics:
+                assert np.array_equal(batch.metrics[name][k], one.metrics[name][0],
+                                      equal_nan=True)  # fmt: skip
+            n_state = one.final_controller_state.shape[0]
+            assert np.array_equal(batch.final_controller_state[:n_state, k],
+                                  one.final_controller_state[:, 0])  # fmt: skip
+        with pytest.raises(ParameterError, match="needs one time setting"):
+            simulate_batch(runs, configs, record_stride=10)
+        with pytest.raises(ParameterError, match="`config` has 2 entries for 4 runs"):
+            simulate_batch(runs, configs[:2])
+
+
 def test_loop_metrics_equal_metrics_module():
     res = simulate(TwoLinkArm(), make_controller("smc"), THESIS_SLOW, THESIS_SET_3,
                    config=SimConfig(t_final=2.0, transient=1.0))  # fmt: skip

@@ -20,6 +20,7 @@ import numpy as np
 
 from armlab.control._nominal import nominal_mass
 from armlab.numerics import inline_jit
+from armlab.numerics.fastmath import fmax
 
 N_PHI = 5
 
@@ -72,7 +73,7 @@ def sig_lin(x, p, delta):
     For ``p < 1`` this caps the slope at ``delta^(p-1)`` (the slope of ``sig`` is infinite
     at 0, which makes a sampled loop chatter).
     """
-    return x * math.pow(max(abs(x), delta), p - 1.0)
+    return x * math.pow(fmax(abs(x), delta), p - 1.0)
 
 
 def regressor_numpy(q, qd, v, a, g: float = 9.8) -> np.ndarray:

@@ -29,6 +29,7 @@ from armlab.control._regressor import solve_mass
 from armlab.control.base import Controller, pair, register
 from armlab.control.smc import max_inverse_inertia
 from armlab.numerics import inline_jit
+from armlab.numerics.fastmath import clip
 
 
 @inline_jit
@@ -46,8 +47,8 @@ def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
     f2 = P[12, i] * sv2
     sg1 = sv1 - X[0, i] + X[2, i]
     sg2 = sv2 - X[1, i] + X[3, i]
-    w1 = P[13, i] * min(max(sg1 / P[15, i], -1.0), 1.0)
-    w2 = P[14, i] * min(max(sg2 / P[16, i], -1.0), 1.0)
+    w1 = P[13, i] * clip(sg1 / P[15, i], -1.0, 1.0)
+    w2 = P[14, i] * clip(sg2 / P[16, i], -1.0, 1.0)
     z1, z2 = solve_mass(P, i, c2, f1, f2)
     X[2, i] += Tc * z1
     X[3, i] += Tc * z2

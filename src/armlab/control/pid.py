@@ -29,6 +29,7 @@ from armlab.control.base import Controller, pair, register
 from armlab.control.smc import max_inverse_inertia
 from armlab.errors import ParameterError
 from armlab.numerics import inline_jit
+from armlab.numerics.fastmath import clip
 
 ANTI_WINDUP = ("none", "back_calculation", "conditional")
 
@@ -43,8 +44,8 @@ def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
     g1, g2 = nominal_gravity(P, i, c1, c12)
     u1 = P[9, i] * e1 + P[13, i] * (rd1 - qd1) + X[0, i] + P[20, i] * g1
     u2 = P[10, i] * e2 + P[14, i] * (rd2 - qd2) + X[1, i] + P[20, i] * g2
-    t1 = min(max(u1, -P[15, i]), P[15, i])
-    t2 = min(max(u2, -P[16, i]), P[16, i])
+    t1 = clip(u1, -P[15, i], P[15, i])
+    t2 = clip(u2, -P[16, i], P[16, i])
     mode = P[19, i]
     bc = 1.0 if mode == 1.0 else 0.0
     cond = 1.0 if mode == 2.0 else 0.0

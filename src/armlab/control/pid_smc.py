@@ -26,6 +26,7 @@ from armlab.control._nominal import nominal_torque
 from armlab.control.base import Controller, pair, register
 from armlab.control.smc import max_inverse_inertia
 from armlab.numerics import inline_jit
+from armlab.numerics.fastmath import clip
 
 
 @inline_jit
@@ -44,8 +45,8 @@ def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
     n1, n2 = nominal_torque(P, i, c1, s2, c2, c12, qd1, qd2, qd1, qd2,
                             rdd1 + 2.0 * l1 * ed1 + l1 * l1 * e1,
                             rdd2 + 2.0 * l2 * ed2 + l2 * l2 * e2)  # fmt: skip
-    w1 = P[11, i] * min(max(sv1 / P[13, i], -1.0), 1.0)
-    w2 = P[12, i] * min(max(sv2 / P[14, i], -1.0), 1.0)
+    w1 = P[11, i] * clip(sv1 / P[13, i], -1.0, 1.0)
+    w2 = P[12, i] * clip(sv2 / P[14, i], -1.0, 1.0)
     X[0, i] += Tc * e1
     X[1, i] += Tc * e2
     return n1 + w1, n2 + w2, w1, w2, sv1, sv2, math.nan, math.nan

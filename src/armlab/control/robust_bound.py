@@ -34,6 +34,7 @@ from armlab.control.smc import max_inverse_inertia
 from armlab.errors import ParameterError
 from armlab.model.dynamics import sgn
 from armlab.numerics import inline_jit
+from armlab.numerics.fastmath import fmax
 
 
 @inline_jit
@@ -51,7 +52,7 @@ def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
     w5 = y15 * sv1 + y25 * sv2
     nw = math.sqrt(w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4 + w5 * w5)
     rho = X[0, i]
-    k = rho / max(nw, P[21, i])
+    k = rho / fmax(nw, P[21, i])
     p1, p2, p3, p4, p5 = k * w1, k * w2, k * w3, k * w4, k * w5
     b1, b2, b3, b4, b5 = P[13, i], P[14, i], P[15, i], P[16, i], P[17, i]
     n1 = y11 * b1 + y12 * b2 + y13 * b3 + y14 * b4 + y15 * b5

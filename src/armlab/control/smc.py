@@ -21,6 +21,7 @@ from armlab.control.base import Controller, pair, register
 from armlab.errors import ParameterError
 from armlab.model.dynamics import sgn
 from armlab.numerics import inline_jit
+from armlab.numerics.fastmath import clip
 
 SWITCHES = ("sign", "sat", "tanh")
 
@@ -28,7 +29,7 @@ SWITCHES = ("sign", "sat", "tanh")
 @inline_jit
 def switch(x: float, mode: float) -> float:
     """``sign(x)`` (mode 0) or ``sat(x)`` (mode 1), branch-free."""
-    return sgn(x) if mode == 0.0 else min(max(x, -1.0), 1.0)
+    return sgn(x) if mode == 0.0 else clip(x, -1.0, 1.0)
 
 
 @inline_jit

@@ -30,6 +30,7 @@ from armlab.control._nominal import nominal_torque
 from armlab.control.base import Controller, pair, register, scalar
 from armlab.control.smc import max_inverse_inertia
 from armlab.numerics import inline_jit
+from armlab.numerics.fastmath import clip
 
 
 @inline_jit
@@ -49,8 +50,8 @@ def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
     alpha = Tc / (P[15, i] + Tc)
     p1 = X[4, i] + alpha * (primed * (h1 - X[2, i]) - X[4, i])
     p2 = X[5, i] + alpha * (primed * (h2 - X[3, i]) - X[5, i])
-    w1 = P[11, i] * min(max(sv1 / P[13, i], -1.0), 1.0) - p1
-    w2 = P[12, i] * min(max(sv2 / P[14, i], -1.0), 1.0) - p2
+    w1 = P[11, i] * clip(sv1 / P[13, i], -1.0, 1.0) - p1
+    w2 = P[12, i] * clip(sv2 / P[14, i], -1.0, 1.0) - p2
     t1 = n1 + w1
     t2 = n2 + w2
     X[0, i] = qd1

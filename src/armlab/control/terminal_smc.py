@@ -34,6 +34,7 @@ from armlab.control.base import Controller, pair, register
 from armlab.control.smc import max_inverse_inertia
 from armlab.errors import ParameterError
 from armlab.numerics import inline_jit
+from armlab.numerics.fastmath import clip
 
 
 @inline_jit
@@ -49,8 +50,8 @@ def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
     a1 = rdd1 + P[9, i] / g * sig_lin(ed1, 2.0 - g, P[16, i])
     a2 = rdd2 + P[10, i] / g * sig_lin(ed2, 2.0 - g, P[16, i])
     n1, n2 = nominal_torque(P, i, c1, s2, c2, c12, qd1, qd2, qd1, qd2, a1, a2)
-    w1 = P[11, i] * min(max(sv1 / P[13, i], -1.0), 1.0)
-    w2 = P[12, i] * min(max(sv2 / P[14, i], -1.0), 1.0)
+    w1 = P[11, i] * clip(sv1 / P[13, i], -1.0, 1.0)
+    w2 = P[12, i] * clip(sv2 / P[14, i], -1.0, 1.0)
     return n1 + w1, n2 + w2, w1, w2, sv1, sv2, math.nan, math.nan
 
 

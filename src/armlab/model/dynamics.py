@@ -36,17 +36,40 @@ def sgn(x: float) -> float:
 
 
 @inline_jit
+def accel_rigid(a1, a2, a3, g1, g2, c1, s2, c2, c12, qd1, qd2, u1, u2):
+    """Joint accelerations (rad/s^2) under the generalised torque ``u`` (N m), no friction.
+
+    Solves ``M qdd = u - C qd - G`` with the explicit inverse of the 2x2 mass matrix,
+    whose determinant is ``a1 a2 - (a3 cos q2)^2`` (the terms in ``a2^2`` and ``a2 a3 c2``
+    of ``M11 M22 - M12^2`` cancel; computing them would only add rounding).
+    """
+    ac2 = a3 * c2
+    m12 = a2 + ac2
+    m11 = a1 + m12 + ac2
+    h = a3 * s2
+    gg2 = g2 * c12
+    r1 = u1 + h * qd2 * (qd1 + qd1 + qd2) - g1 * c1 - gg2
+    r2 = u2 - h * qd1 * qd1 - gg2
+    inv_det = 1.0 / (a1 * a2 - ac2 * ac2)
+    return (a2 * r1 - m12 * r2) * inv_det, (m11 * r2 - m12 * r1) * inv_det
+
+
+@inline_jit
 def accel(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, c1, s2, c2, c12, qd1, qd2, u1, u2):
     """Joint accelerations (rad/s^2) of the arm under the generalised torque ``u`` (N m).
 
-    ``u = tau + d``; friction, Coulomb and gravity terms are subtracted here.  Solves
-    ``M qdd = u - C qd - G - F`` with the explicit inverse of the 2x2 mass matrix.
+    ``u = tau + d``; friction ``b qd + fc sign(qd)`` is subtracted here, the Coriolis and
+    gravity terms in :func:`accel_rigid`.
     """
-    m12 = a2 + a3 * c2
-    m11 = a1 + m12 + a3 * c2
-    h = a3 * s2
-    gg2 = g2 * c12
-    r1 = u1 + h * qd2 * (qd1 + qd1 + qd2) - g1 * c1 - gg2 - b1 * qd1 - fc1 * sgn(qd1)
-    r2 = u2 - h * qd1 * qd1 - gg2 - b2 * qd2 - fc2 * sgn(qd2)
-    inv_det = 1.0 / (m11 * a2 - m12 * m12)
-    return (a2 * r1 - m12 * r2) * inv_det, (m11 * r2 - m12 * r1) * inv_det
+    return accel_rigid(a1, a2, a3, g1, g2, c1, s2, c2, c12, qd1, qd2,
+                       u1 - b1 * qd1 - fc1 * sgn(qd1), u2 - b2 * qd2 - fc2 * sgn(qd2))  # fmt: skip
+
+
+@inline_jit
+def accel_frictionless(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, c1, s2, c2, c12, qd1, qd2, u1, u2):
+    """:func:`accel` of an arm with ``b = fc = 0`` (the same signature; those are unused).
+
+    Gives the same numbers as :func:`accel` with zero friction (``u - 0 qd`` is ``u``), in
+    fewer operations: the loop uses it for blocks of arms without friction.
+    """
+    return accel_rigid(a1, a2, a3, g1, g2, c1, s2, c2, c12, qd1, qd2, u1, u2)

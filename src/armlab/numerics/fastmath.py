@@ -4,7 +4,13 @@ numba has no vector math library on every machine, so ``math.sin`` / ``math.cos`
 scalar libm calls inside a loop over arms.  :func:`sincos` is a branch-free polynomial
 (Cody-Waite range reduction by pi/2 in three parts, then the Cephes minimax polynomials
 on [-pi/4, pi/4]) that LLVM turns into SIMD code.  Its error is below 2.5e-16 absolute for
-``|x| < 1e5`` rad, checked against ``math.sin`` in the tests.
+``|x| < 1e5`` rad, checked against ``math.sin`` in the tests.  :func:`rotate` gives the sine
+and cosine of ``x + d`` from those of ``x`` for a small ``d`` (``|d| <= ROT_MAX``) at a
+third of the cost (the angle-sum identity and short Taylor series, no range reduction).
+
+:func:`fmin`, :func:`fmax` and :func:`clip` are Python's ``min`` / ``max`` on two floats,
+written as selects: numba compiles the builtins to calls of a separate function, and a call
+that LLVM inlines only after its loop vectoriser has run keeps the whole loop scalar.
 """
 
 from __future__ import annotations
@@ -55,3 +61,40 @@ def sincos(x: float) -> tuple[float, float]:
     s = -s if neg else s
     c = -c if neg else c
     return s, c
+
+
+# |d| <= ROT_MAX: the Taylor series below, to d^9 for sin and d^10 for cos, are then
+# exact to 1.2e-18 (the first omitted terms, d^11 / 11! and d^12 / 12!).
+ROT_MAX = 0.125
+_T3, _T5, _T7, _T9 = -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0
+_T4, _T6, _T8, _T10 = 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0
+
+
+@inline_jit
+def rotate(s: float, c: float, d: float) -> tuple[float, float]:
+    """Return ``(sin(x + d), cos(x + d))`` from ``s = sin x``, ``c = cos x``; ``d`` in rad.
+
+    Valid for ``|d| <= ROT_MAX`` (the caller checks); error a few 1e-16 absolute.
+    """
+    dd = d * d
+    sd = d + d * dd * (_T3 + dd * (_T5 + dd * (_T7 + dd * _T9)))
+    cd = 1.0 - 0.5 * dd + dd * dd * (_T4 + dd * (_T6 + dd * (_T8 + dd * _T10)))
+    return s * cd + c * sd, c * cd - s * sd
+
+
+@inline_jit
+def fmax(a: float, b: float) -> float:
+    """``max(a, b)`` with Python's rule (``a`` unless ``b > a``)."""
+    return b if b > a else a
+
+
+@inline_jit
+def fmin(a: float, b: float) -> float:
+    """``min(a, b)`` with Python's rule (``a`` unless ``b < a``)."""
+    return b if b < a else a
+
+
+@inline_jit
+def clip(x: float, lo: float, hi: float) -> float:
+    """``min(max(x, lo), hi)``."""
+    return fmin(fmax(x, lo), hi)

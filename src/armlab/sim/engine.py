@@ -212,7 +212,7 @@ def _ref_key(ref: Reference) -> str:
 
 def simulate_batch(
     runs: Sequence[Run],
-    config: SimConfig | None = None,
+    config: SimConfig | Sequence[SimConfig] | None = None,
     *,
     record_stride: int = 0,
     threads: int | None = None,
@@ -223,12 +223,15 @@ def simulate_batch(
     Parameters
     ----------
     runs : sequence of Run
-        One entry per arm; all controllers must be of the same class (one compiled law).
-    config : SimConfig
-        Time settings shared by all runs.
+        One entry per arm.  Anything a run holds may differ between runs, the controller
+        type included.
+    config : SimConfig or sequence of SimConfig
+        Time settings: one for all runs, or one per run.  Runs are grouped by compiled law
+        (controller class, and for ``smc`` tanh or not) and time settings; each group is
+        one call of the compiled loop, and the results come back in the order of ``runs``.
     record_stride : int
         Keep trajectories every ``record_stride`` control samples (0: keep none; memory
-        ``16 * 8 * N * n_samples / stride`` bytes).
+        ``16 * 8 * N * n_samples / stride`` bytes).  Needs one time setting for all runs.
     threads : int, optional
         numba threads for the blocks of arms (default: all cores).
     warn : bool
@@ -239,19 +242,91 @@ def simulate_batch(
     BatchResult
         Metrics accumulated in the loop, status and failure details per run.
     """
-    t_start = time.perf_counter()
-    config = config or SimConfig()
     if len(runs) == 0:
         raise ParameterError("`runs` is empty: give at least one run")
+    if config is None or isinstance(config, SimConfig):
+        configs = [config or SimConfig()] * len(runs)
+    else:
+        configs = list(config)
+        if len(configs) != len(runs):
+            raise ParameterError(
+                f"`config` has {len(configs)} entries for {len(runs)} runs: give one "
+                f"SimConfig, or one per run"
+            )
+        for k, c in enumerate(configs):
+            if not isinstance(c, SimConfig):
+                raise ParameterError(f"`config[{k}]` must be a SimConfig, got {c!r}")
+    groups: dict[tuple, list[int]] = {}
+    for k, (r, c) in enumerate(zip(runs, configs, strict=True)):
+        if not isinstance(r, Run):
+            raise ParameterError(f"`runs[{k}]` must be a Run, got {type(r).__name__}")
+        law = r.controller.compiled_law()
+        groups.setdefault((type(r.controller), law, c), []).append(k)
+    if len(groups) == 1:
+        return _simulate_group(runs, configs[0], record_stride, threads, warn)
+    if record_stride and len({c for c in configs}) > 1:
+        raise ParameterError(
+            "`record_stride` > 0 needs one time setting for all runs (one time grid); "
+            "record the groups of equal `config` separately"
+        )
+    parts = [
+        (np.asarray(idx), _simulate_group([runs[k] for k in idx], configs[idx[0]],
+                                          record_stride, threads, warn))
+        for idx in groups.values()
+    ]  # fmt: skip
+    return _merge(parts, len(runs), same_grid=len({c for c in configs}) == 1)
+
+
+def _merge(parts: list[tuple[np.ndarray, BatchResult]], n: int, same_grid: bool) -> BatchResult:
+    """One :class:`BatchResult` in run order from the results of groups of runs."""
+
+    def fill(get, shape_tail=(), dtype=float, pad=np.nan):
+        out = np.full((n, *shape_tail), pad, dtype=dtype)
+        for idx, res in parts:
+            out[idx] = get(res)
+        return out
+
+    first = parts[0][1]
+    metrics = {key: fill(lambda r, key=key: r.metrics[key], (2,)) for key in first.metrics}
+    n_state = max(r.final_controller_state.shape[0] for _, r in parts)
+    state = np.full((n_state, n), np.nan)
+    for idx, r in parts:
+        state[: r.final_controller_state.shape[0], idx] = r.final_controller_state
+    if same_grid:
+        tables, index, offset = [], np.empty(n, dtype=np.int64), 0
+        for idx, r in parts:
+            tables.append(r.reference_table)
+            index[idx] = r.reference_index + offset
+            offset += r.reference_table.shape[0]
+        table, ref_index = np.concatenate(tables), index
+        rec = np.zeros((*first.trajectories.shape[:2], n if first.trajectories.size else 0))
+        if rec.size:
+            for idx, r in parts:
+                rec[:, :, idx] = r.trajectories
+    else:
+        table, ref_index, rec = None, None, np.zeros((len(L.REC_FIELDS), 0, 0))
+    return BatchResult(
+        metrics=metrics,
+        status=fill(lambda r: r.status, dtype=np.int64, pad=0),
+        fail_time=fill(lambda r: r.fail_time),
+        fail_state=fill(lambda r: r.fail_state, (4,)),
+        final_state=fill(lambda r: r.final_state, (4,)),
+        t=first.t if same_grid else np.empty(0),
+        trajectories=rec,
+        final_controller_state=state,
+        reference_table=table,
+        reference_index=ref_index,
+        timings={k: sum(r.timings[k] for _, r in parts) for k in first.timings},
+    )
+
+
+def _simulate_group(
+    runs: Sequence[Run], config: SimConfig, record_stride: int, threads: int | None, warn: bool
+) -> BatchResult:
+    """:func:`simulate_batch` for runs of one compiled law and one time setting."""
+    t_start = time.perf_counter()
     ctrl_cls = type(runs[0].controller)
     law = runs[0].controller.compiled_law()
-    for k, r in enumerate(runs):
-        if type(r.controller) is not ctrl_cls or r.controller.compiled_law() is not law:
-            raise ParameterError(
-                f"`runs[{k}].controller` is {r.controller.to_dict()}; one batch runs one "
-                f"compiled law (that of {runs[0].controller.to_dict()}): split the batch by "
-                f"controller type (and, for `smc`, by `switch` = tanh or not)"
-            )
     if record_stride < 0:
         raise ParameterError(f"`record_stride` must be >= 0, got {record_stride}")
     n = len(runs)
@@ -286,6 +361,11 @@ def simulate_batch(
     plant = _columns([r.plant for r in runs], plant_row)
     cpar = _columns([r.controller for r in runs], lambda c: c.param_row())
     n_state = max(1, len(ctrl_cls.state_names))
+    if cpar.shape[0] > L.CP_MAX or n_state > L.CS_MAX:
+        raise ParameterError(
+            f"controller `{ctrl_cls.name}` has {cpar.shape[0]} parameter rows and {n_state} "
+            f"state rows; the compiled loop holds at most {L.CP_MAX} and {L.CS_MAX}"
+        )
     cstate = np.zeros((n_state, n))
     x0 = np.empty((4, n))
     tau_max = np.empty((2, n))

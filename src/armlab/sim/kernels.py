@@ -5,10 +5,10 @@ law into the loop only when the law is a compile-time global of the loop's modul
 each law this module writes a copy of :mod:`armlab.sim.loop` whose ``CONTROL_LAW`` import
 line names that law, into ``$ARMLAB_CACHE_DIR`` (default ``~/.cache/armlab/kernels``), and
 imports it.  The file name carries a hash of the loop source and of every module a law
-can inline (``armlab.control``, ``armlab.numerics``, ``armlab.model.dynamics``): numba's
-own cache checks only the file of the cached function, so without this a change to an
-inlined helper would reuse stale machine code.  A second process finds the file and numba's
-cache beside it and does not compile again.
+can inline (``armlab.control``, ``armlab.numerics``, ``armlab.model.dynamics``,
+``armlab.sim.rk4``): numba's own cache checks only the file of the cached function, so
+without this a change to an inlined helper would reuse stale machine code.  A second
+process finds the file and numba's cache beside it and does not compile again.
 """
 
 from __future__ import annotations
@@ -50,7 +50,8 @@ def _dependencies_digest() -> str:
         root = Path(__file__).resolve().parents[1]
         files = sorted(
             [*root.joinpath("control").glob("*.py"), *root.joinpath("numerics").glob("*.py"),
-             root / "model" / "dynamics.py", root / "sim" / "loop.py"]
+             root / "model" / "dynamics.py", root / "sim" / "loop.py",
+             root / "sim" / "rk4.py"]
         )  # fmt: skip
         h = hashlib.sha1()
         for f in files:

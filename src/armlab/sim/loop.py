@@ -15,9 +15,12 @@ parallel threads.
 Per control period ``Tc = n_sub h`` the loop: calls the law, clips the torque to
 ``tau_max``, accumulates the metrics (one loop over the arms for the three), records on
 request, and then integrates the plant ``n_sub`` RK4 steps of ``h`` seconds with the torque
-held (zero-order hold).  Each RK4 step also takes the sines and cosines of its new state,
-which the law and the next step's first stage share.  Disturbances are evaluated at the
-RK4 stage times ``t``, ``t + h/2`` and ``t + h``.
+held (zero-order hold).  Each RK4 step (:mod:`armlab.sim.rk4`) also takes the sines and
+cosines of its new state, which the law and the next step's first stage share.
+Disturbances are evaluated at the RK4 stage times ``t``, ``t + h/2`` and ``t + h``; when a
+batch has only constant ones they are set once.  The loop is compiled with floating-point
+contraction (``fastmath={"contract"}``: a * b + c as one fused multiply-add, one rounding
+instead of two); nothing else of fast-math is allowed.
 """
 
 from __future__ import annotations
@@ -29,10 +32,11 @@ from numba import njit, prange
 
 from armlab.control._law import zero_law as control_law  # CONTROL_LAW
 from armlab.model.dynamics import accel
-from armlab.numerics.fastmath import sincos
+from armlab.numerics.fastmath import fmax, sincos
 from armlab.numerics.rng import hash_normal, hash_uniform
+from armlab.sim.rk4 import rk4_step_exact, rk4_step_fast, rk4_step_fast_rigid
 
-BLOCK = 512
+BLOCK = 64
 
 # Rows of the recorded trajectory, ``rec[field, sample, arm]``.
 REC_FIELDS = (
@@ -65,18 +69,20 @@ OK, NONFINITE, LIMIT = 0, 1, 2
 
 
 # ---- the block workspace -------------------------------------------------------------
-# All per-arm floats of a block live in one flat array ``W = np.zeros(N_ROWS * _RS)``:
-# row ``r`` of arm ``j`` (``0 <= j < nb <= BLOCK``) is ``W[r * _RS + j]``.  The distances
-# between rows are then compile-time constants, so LLVM proves that an arm loop's loads
-# and stores never overlap and vectorises it without runtime alias checks (with one array
-# per row it needed a check per pair of arrays and gave up).  The row stride ``_RS`` is
-# ``BLOCK`` plus one cache line, not a multiple of 4 KiB: rows 4 KiB apart make every
-# load that follows a store to another row wait for it (4K aliasing), which cost up to a
-# third of the loop's time.  The controller's ``P`` and ``X`` stay 2-D (the law indexes
-# ``P[row, i]``), allocated in the block with ``_RS`` columns for the same reasons.  The
-# names below are offsets, ``row * _RS``:
+# All per-arm floats of a block, the controller's parameters and state included, live in
+# one array ``W`` of constant shape (N_ROWS_ALL, _RS): row ``r`` of arm ``j``
+# (``0 <= j < nb <= BLOCK``) is ``W[r, j]``.  The row distances are then compile-time
+# constants, so LLVM proves that an arm loop's loads and stores never overlap and
+# vectorises it without runtime alias checks (with one array per row, or with ``P`` in an
+# array of its own, it needed too many checks and gave up).  The law indexes ``P[row, i]``
+# and ``X[row, i]``; they are row slices of ``W``, which is why their row counts are
+# bounded (CP_MAX, CS_MAX).  The row stride ``_RS`` is ``BLOCK`` plus one cache line, not a
+# multiple of 4 KiB: rows 4 KiB apart make every load that follows a store to another row
+# wait for it (4K aliasing), which cost up to a third of the loop's time.  ``nb`` is
+# clamped to ``BLOCK`` so that LLVM knows ``j + row offset`` cannot wrap, which removes
+# numba's negative-index handling from every access.  Row map:
 #
-#   rows     offset     content
+#   rows     name       content
 #   0-8      _PL        plant, PLANT_FIELDS order (a1 a2 a3 g1 g2 b1 b2 fc1 fc2)
 #   9-10     _TMAX      torque limit of joint 1, 2
 #   11-12    _PHI       boundary-layer width of joint 1, 2 (metric last_outside)
@@ -90,30 +96,34 @@ OK, NONFINITE, LIMIT = 0, 1, 2
 #   45-52    _ZHP       high-pass filter delays of joint jt, delay d: row 4 jt + d
 #   53-74    _AC        metric accumulators of joint jt, ACC_FIELDS row a: row 11 jt + a
 #   75-100   _DPAR      disturbance parameters, DIST_FIELDS row r of joint jt: row 2 r + jt
+#   101-104  _BK        state before the RK4 step (for the arms redone in exact mode)
+#   105      _BIG       1.0 where the fast RK4 mode was not valid this step
+#   106-121  _CS        controller state ``X`` (CS_MAX rows)
+#   122-153  _CP        controller parameters ``P`` (CP_MAX rows)
 _RS = BLOCK + 8  # row stride (float64 elements)
-_PL = 0 * _RS
-_TMAX = 9 * _RS
-_PHI = 11 * _RS
-_REF = 13 * _RS
-_Q1, _Q2, _W1, _W2 = 19 * _RS, 20 * _RS, 21 * _RS, 22 * _RS
-_S1, _C1, _S2, _C2 = 23 * _RS, 24 * _RS, 25 * _RS, 26 * _RS
-_TAU1, _TAU2 = 27 * _RS, 28 * _RS
-_OUT = 29 * _RS
-_DA1, _DA2, _DH1, _DH2, _DN1, _DN2 = (r * _RS for r in range(35, 41))
-_RND = 41 * _RS
-_ZHP = 45 * _RS
-_AC = 53 * _RS
-_DPAR = 75 * _RS
-N_ROWS = 101
+_PL = 0
+_TMAX = 9
+_PHI = 11
+_REF = 13
+_Q1, _Q2, _W1, _W2 = 19, 20, 21, 22
+_S1, _C1, _S2, _C2 = 23, 24, 25, 26
+_TAU1, _TAU2 = 27, 28
+_OUT = 29
+_DA1, _DA2, _DH1, _DH2, _DN1, _DN2 = range(35, 41)
+_RND = 41
+_ZHP = 45
+_AC = 53
+_DPAR = 75
+_BK = 101
+_BIG = 105
+CS_MAX = 16  # most controller-state rows a law may use
+CP_MAX = 32  # most controller-parameter rows
+_CS = 106
+_CP = _CS + CS_MAX
+N_ROWS_ALL = _CP + CP_MAX
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _dp(r, jt):
-    """Offset of the disturbance parameter ``DIST_FIELDS[r]`` of joint ``jt`` in ``W``."""
-    return _DPAR + (2 * r + jt) * _RS
-
-
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _run_block(
     i0, i1, plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
     tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status, fail,
@@ -121,14 +131,12 @@ def _run_block(
     # The steps below are closures: numba inlines them here and, unlike calls to other
     # functions, they add no reference counting of the arrays they use (an atomic
     # increment and decrement per array and call, which dominated small blocks).
-    nb = i1 - i0
+    nb = min(max(i1 - i0, 0), BLOCK)
     Tc = h * n_sub
-    hh = 0.5 * h
-    h6 = h / 6.0
     # ---- block-local workspace (row map at the top of the module) ----
-    W = np.zeros(N_ROWS * _RS)
-    cp = np.zeros((cpar.shape[0], _RS))
-    cs = np.zeros((cstate.shape[0], _RS))
+    W = np.zeros((N_ROWS_ALL, _RS))
+    cs = W[_CS:_CP]
+    cp = W[_CP:]
     for j in range(nb):
         i = i0 + j
         for r in range(cpar.shape[0]):
@@ -136,23 +144,23 @@ def _run_block(
         for r in range(cstate.shape[0]):
             cs[r, j] = cstate[r, i]
         for r in range(9):
-            W[_PL + r * _RS + j] = plant[r, i]
+            W[_PL + r, j] = plant[r, i]
         for jt in range(2):
-            W[_TMAX + jt * _RS + j] = tau_max[jt, i]
-            W[_PHI + jt * _RS + j] = phi[jt, i]
-            W[_AC + (11 * jt + A_LAST_OUTSIDE) * _RS + j] = -1.0
+            W[_TMAX + jt, j] = tau_max[jt, i]
+            W[_PHI + jt, j] = phi[jt, i]
+            W[_AC + 11 * jt + A_LAST_OUTSIDE, j] = -1.0
             for r in range(13):
-                W[_dp(r, jt) + j] = dpar[r, jt, i]
-        W[_Q1 + j] = x0[0, i]
-        W[_Q2 + j] = x0[1, i]
-        W[_W1 + j] = x0[2, i]
-        W[_W2 + j] = x0[3, i]
+                W[_DPAR + 2 * r + jt, j] = dpar[r, jt, i]
+        W[_Q1, j] = x0[0, i]
+        W[_Q2, j] = x0[1, i]
+        W[_W1, j] = x0[2, i]
+        W[_W2, j] = x0[3, i]
         s1, c1 = sincos(x0[0, i])
         s2, c2 = sincos(x0[1, i])
-        W[_S1 + j] = s1
-        W[_C1 + j] = c1
-        W[_S2 + j] = s2
-        W[_C2 + j] = c2
+        W[_S1, j] = s1
+        W[_C1, j] = c1
+        W[_S2, j] = s2
+        W[_C2, j] = c2
     ridx = ref_idx[i0:i1]
     shared_ref = ref.shape[0] == 1
     one_table = dtab.shape[0] == 1
@@ -161,6 +169,11 @@ def _run_block(
     f_sin = dflags[F_SIN] != 0
     f_uni = dflags[F_UNI] != 0
     f_gau = dflags[F_GAU] != 0
+    varying = f_tab or f_step or f_sin or f_uni or f_gau
+    friction = False  # any arm of the block with viscous or Coulomb friction
+    for j in range(nb):
+        for r in range(5, 9):
+            friction = friction or W[_PL + r, j] != 0.0
     rnd_n = np.full((2, 2, BLOCK), -1, dtype=np.int64)
     alive = np.ones(nb, dtype=np.bool_)
     # high-pass coefficients b0 b1 b2 a1 a2 of the two biquads
@@ -174,35 +187,35 @@ def _run_block(
         """Disturbance torques (N m) at ``t = m h / 2`` into ``_DN*``, the old ones to ``_DH*``."""
         t = 0.5 * m * h
         for j in range(nb):
-            W[_DH1 + j] = W[_DN1 + j]
-            W[_DH2 + j] = W[_DN2 + j]
-            W[_DN1 + j] = W[_dp(D_CONST, 0) + j]
-            W[_DN2 + j] = W[_dp(D_CONST, 1) + j]
+            W[_DH1, j] = W[_DN1, j]
+            W[_DH2, j] = W[_DN2, j]
+            W[_DN1, j] = W[_DPAR + 2 * D_CONST, j]
+            W[_DN2, j] = W[_DPAR + 2 * D_CONST + 1, j]
         if f_tab:
             if one_table:  # one table for the block: broadcast its value
                 g1 = dtab[0, m, 0]
                 g2 = dtab[0, m, 1]
                 for j in range(nb):
-                    W[_DN1 + j] += W[_dp(D_TAB, 0) + j] * g1
-                    W[_DN2 + j] += W[_dp(D_TAB, 1) + j] * g2
+                    W[_DN1, j] += W[_DPAR + 2 * D_TAB, j] * g1
+                    W[_DN2, j] += W[_DPAR + 2 * D_TAB + 1, j] * g2
             else:
                 for j in range(nb):
                     tb = dtab_idx[i0 + j]
-                    W[_DN1 + j] += W[_dp(D_TAB, 0) + j] * dtab[tb, m, 0]
-                    W[_DN2 + j] += W[_dp(D_TAB, 1) + j] * dtab[tb, m, 1]
+                    W[_DN1, j] += W[_DPAR + 2 * D_TAB, j] * dtab[tb, m, 0]
+                    W[_DN2, j] += W[_DPAR + 2 * D_TAB + 1, j] * dtab[tb, m, 1]
         if f_step:
             for j in range(nb):
-                on1 = 1.0 if t >= W[_dp(D_STEP_T, 0) + j] else 0.0
-                on2 = 1.0 if t >= W[_dp(D_STEP_T, 1) + j] else 0.0
-                W[_DN1 + j] += W[_dp(D_STEP_V, 0) + j] * on1
-                W[_DN2 + j] += W[_dp(D_STEP_V, 1) + j] * on2
+                on1 = 1.0 if t >= W[_DPAR + 2 * D_STEP_T, j] else 0.0
+                on2 = 1.0 if t >= W[_DPAR + 2 * D_STEP_T + 1, j] else 0.0
+                W[_DN1, j] += W[_DPAR + 2 * D_STEP_V, j] * on1
+                W[_DN2, j] += W[_DPAR + 2 * D_STEP_V + 1, j] * on2
         if f_sin:
             for j in range(nb):
-                W[_DN1 + j] += W[_dp(D_SIN_A, 0) + j] * math.sin(
-                    W[_dp(D_SIN_W, 0) + j] * t + W[_dp(D_SIN_P, 0) + j]
+                W[_DN1, j] += W[_DPAR + 2 * D_SIN_A, j] * math.sin(
+                    W[_DPAR + 2 * D_SIN_W, j] * t + W[_DPAR + 2 * D_SIN_P, j]
                 )
-                W[_DN2 + j] += W[_dp(D_SIN_A, 1) + j] * math.sin(
-                    W[_dp(D_SIN_W, 1) + j] * t + W[_dp(D_SIN_P, 1) + j]
+                W[_DN2, j] += W[_DPAR + 2 * D_SIN_A + 1, j] * math.sin(
+                    W[_DPAR + 2 * D_SIN_W + 1, j] * t + W[_DPAR + 2 * D_SIN_P + 1, j]
                 )
         if f_uni or f_gau:
             for j in range(nb):
@@ -210,23 +223,22 @@ def _run_block(
                 for jt in range(2):
                     a = 0.0
                     if f_uni:
-                        n = int(math.floor(t / W[_dp(D_UNI_HOLD, jt) + j]))
+                        n = int(math.floor(t / W[_DPAR + 2 * D_UNI_HOLD + jt, j]))
                         if n != rnd_n[0, jt, j]:
                             u = hash_uniform(seeds[i], jt, n)
-                            lo = W[_dp(D_UNI_LO, jt) + j]
-                            W[_RND + jt * _RS + j] = lo + (W[_dp(D_UNI_HI, jt) + j] - lo) * u
+                            lo = W[_DPAR + 2 * D_UNI_LO + jt, j]
+                            W[_RND + jt, j] = lo + (W[_DPAR + 2 * D_UNI_HI + jt, j] - lo) * u
                             rnd_n[0, jt, j] = n
-                        a += W[_RND + jt * _RS + j]
+                        a += W[_RND + jt, j]
                     if f_gau:
-                        n = int(math.floor(t / W[_dp(D_GAU_HOLD, jt) + j]))
+                        n = int(math.floor(t / W[_DPAR + 2 * D_GAU_HOLD + jt, j]))
                         if n != rnd_n[1, jt, j]:
                             z = hash_normal(seeds[i], 2 + jt, n)
-                            W[_RND + (2 + jt) * _RS + j] = (
-                                W[_dp(D_GAU_MU, jt) + j] + W[_dp(D_GAU_SD, jt) + j] * z
-                            )
+                            mu = W[_DPAR + 2 * D_GAU_MU + jt, j]
+                            W[_RND + 2 + jt, j] = mu + W[_DPAR + 2 * D_GAU_SD + jt, j] * z
                             rnd_n[1, jt, j] = n
-                        a += W[_RND + (2 + jt) * _RS + j]
-                    W[_DN1 + jt * _RS + j] += a
+                        a += W[_RND + 2 + jt, j]
+                    W[_DN1 + jt, j] += a
 
     def accumulate(a, z, j, t, after, first, e, u, du, sv, ph):
         """Add one sample of one joint of arm ``j`` to its metrics (rows of ``ACC_FIELDS``).
@@ -236,137 +248,130 @@ def _run_block(
         boundary-layer width.
         """
         ae = abs(e)
-        W[a + A_SUM_E2 * _RS + j] += e * e
-        W[a + A_SUM_E2_AFTER * _RS + j] += after * e * e
-        W[a + A_SUM_ABS_E * _RS + j] += ae
-        W[a + A_SUM_T_ABS_E * _RS + j] += t * ae
-        W[a + A_MAX_E * _RS + j] = max(W[a + A_MAX_E * _RS + j], ae)
-        W[a + A_MAX_E_AFTER * _RS + j] = max(W[a + A_MAX_E_AFTER * _RS + j], after * ae)
-        W[a + A_SUM_TAU2 * _RS + j] += u * u
-        W[a + A_PEAK_TAU * _RS + j] = max(W[a + A_PEAK_TAU * _RS + j], abs(u))
-        W[a + A_SUM_DTAU * _RS + j] += first * du
-        lo = W[a + A_LAST_OUTSIDE * _RS + j]
-        W[a + A_LAST_OUTSIDE * _RS + j] = t if abs(sv) > ph else lo
+        W[a + A_SUM_E2, j] += e * e
+        W[a + A_SUM_E2_AFTER, j] += after * e * e
+        W[a + A_SUM_ABS_E, j] += ae
+        W[a + A_SUM_T_ABS_E, j] += t * ae
+        W[a + A_MAX_E, j] = fmax(W[a + A_MAX_E, j], ae)
+        W[a + A_MAX_E_AFTER, j] = fmax(W[a + A_MAX_E_AFTER, j], after * ae)
+        W[a + A_SUM_TAU2, j] += u * u
+        W[a + A_PEAK_TAU, j] = fmax(W[a + A_PEAK_TAU, j], abs(u))
+        W[a + A_SUM_DTAU, j] += first * du
+        lo = W[a + A_LAST_OUTSIDE, j]
+        W[a + A_LAST_OUTSIDE, j] = t if abs(sv) > ph else lo
         # 4th-order Butterworth high-pass: two biquads in transposed direct form II
-        y = sb00 * u + W[z + j]
-        W[z + j] = sb01 * u - sa01 * y + W[z + _RS + j]
-        W[z + _RS + j] = sb02 * u - sa02 * y
-        y2 = sb10 * y + W[z + 2 * _RS + j]
-        W[z + 2 * _RS + j] = sb11 * y - sa11 * y2 + W[z + 3 * _RS + j]
-        W[z + 3 * _RS + j] = sb12 * y - sa12 * y2
-        W[a + A_SUM_HP2 * _RS + j] += y2 * y2
+        y = sb00 * u + W[z, j]
+        W[z, j] = sb01 * u - sa01 * y + W[z + 1, j]
+        W[z + 1, j] = sb02 * u - sa02 * y
+        y2 = sb10 * y + W[z + 2, j]
+        W[z + 2, j] = sb11 * y - sa11 * y2 + W[z + 3, j]
+        W[z + 3, j] = sb12 * y - sa12 * y2
+        W[a + A_SUM_HP2, j] += y2 * y2
 
     def control(t, after, first):
         """Law, torque clip and metrics of every arm at sample time ``t``: one loop."""
         for j in range(nb):
-            x1 = W[_Q1 + j]
-            x2 = W[_Q2 + j]
-            s1 = W[_S1 + j]
-            c1 = W[_C1 + j]
-            s2 = W[_S2 + j]
-            c2 = W[_C2 + j]
-            r1 = W[_REF + j]
-            r2 = W[_REF + _RS + j]
+            x1 = W[_Q1, j]
+            x2 = W[_Q2, j]
+            s1 = W[_S1, j]
+            c1 = W[_C1, j]
+            s2 = W[_S2, j]
+            c2 = W[_C2, j]
+            r1 = W[_REF, j]
+            r2 = W[_REF + 1, j]
             u1, u2, sw1, sw2, sv1, sv2, e1, e2 = control_law(
-                cp, cs, j, t, Tc, x1, x2, W[_W1 + j], W[_W2 + j], s1, c1, s2, c2,
-                s1 * c2 + c1 * s2, c1 * c2 - s1 * s2, r1, r2, W[_REF + 2 * _RS + j],
-                W[_REF + 3 * _RS + j], W[_REF + 4 * _RS + j], W[_REF + 5 * _RS + j],
+                cp, cs, j, t, Tc, x1, x2, W[_W1, j], W[_W2, j], s1, c1, s2, c2,
+                s1 * c2 + c1 * s2, c1 * c2 - s1 * s2, r1, r2, W[_REF + 2, j],
+                W[_REF + 3, j], W[_REF + 4, j], W[_REF + 5, j],
             )  # fmt: skip
-            m1 = W[_TMAX + j]
-            m2 = W[_TMAX + _RS + j]
+            m1 = W[_TMAX, j]
+            m2 = W[_TMAX + 1, j]
             u1 = m1 if u1 > m1 else (-m1 if u1 < -m1 else u1)
             u2 = m2 if u2 > m2 else (-m2 if u2 < -m2 else u2)
-            W[_OUT + j] = sw1
-            W[_OUT + _RS + j] = sw2
-            W[_OUT + 2 * _RS + j] = sv1
-            W[_OUT + 3 * _RS + j] = sv2
-            W[_OUT + 4 * _RS + j] = e1
-            W[_OUT + 5 * _RS + j] = e2
-            du1 = abs(u1 - W[_TAU1 + j])
-            du2 = abs(u2 - W[_TAU2 + j])
-            W[_TAU1 + j] = u1
-            W[_TAU2 + j] = u2
-            accumulate(_AC, _ZHP, j, t, after, first, r1 - x1, u1, du1, sv1, W[_PHI + j])
-            accumulate(_AC + 11 * _RS, _ZHP + 4 * _RS, j, t, after, first, r2 - x2, u2,
-                       du2, sv2, W[_PHI + _RS + j])  # fmt: skip
+            W[_OUT, j] = sw1
+            W[_OUT + 1, j] = sw2
+            W[_OUT + 2, j] = sv1
+            W[_OUT + 3, j] = sv2
+            W[_OUT + 4, j] = e1
+            W[_OUT + 5, j] = e2
+            du1 = abs(u1 - W[_TAU1, j])
+            du2 = abs(u2 - W[_TAU2, j])
+            W[_TAU1, j] = u1
+            W[_TAU2, j] = u2
+            accumulate(_AC, _ZHP, j, t, after, first, r1 - x1, u1, du1, sv1, W[_PHI, j])
+            accumulate(_AC + 11, _ZHP + 4, j, t, after, first, r2 - x2, u2,
+                       du2, sv2, W[_PHI + 1, j])  # fmt: skip
+
+    def step(j, exact, kernel):
+        """RK4 step of arm ``j`` with ``kernel`` (a function of :mod:`armlab.sim.rk4`): from
+        the state rows, saving them to ``_BK`` (fast modes), or from ``_BK`` (``exact``).
+        Stores the new state and its sines and cosines; returns 1.0 if the fast mode was
+        not valid for the arm."""
+        src = _BK if exact else _Q1
+        x1 = W[src, j]
+        x2 = W[src + 1, j]
+        v1 = W[src + 2, j]
+        v2 = W[src + 3, j]
+        if exact:
+            s1, c1 = sincos(x1)
+            s2, c2 = sincos(x2)
+        else:
+            s1 = W[_S1, j]
+            c1 = W[_C1, j]
+            s2 = W[_S2, j]
+            c2 = W[_C2, j]
+            W[_BK, j] = x1
+            W[_BK + 1, j] = x2
+            W[_BK + 2, j] = v1
+            W[_BK + 3, j] = v2
+        y1, y2, w1, w2, big = kernel(
+            W[_PL, j], W[_PL + 1, j], W[_PL + 2, j], W[_PL + 3, j], W[_PL + 4, j],
+            W[_PL + 5, j], W[_PL + 6, j], W[_PL + 7, j], W[_PL + 8, j],
+            x1, x2, v1, v2, s1, c1, s2, c2, W[_TAU1, j], W[_TAU2, j],
+            W[_DA1, j], W[_DA2, j], W[_DH1, j], W[_DH2, j], W[_DN1, j], W[_DN2, j], h,
+        )  # fmt: skip
+        W[_Q1, j] = y1
+        W[_Q2, j] = y2
+        W[_W1, j] = w1
+        W[_W2, j] = w2
+        s1, c1 = sincos(y1)
+        s2, c2 = sincos(y2)
+        W[_S1, j] = s1
+        W[_C1, j] = c1
+        W[_S2, j] = s2
+        W[_C2, j] = c2
+        return big
 
     def rk4():
-        """One classical RK4 step of ``h`` s for every arm, torque held.
-
-        Also takes the sines and cosines of the new state (for the next step or the law)
-        and moves the disturbance at ``t + h`` to the rows of ``t``.
-        """
-        for j in range(nb):
-            pa1 = W[_PL + j]
-            pa2 = W[_PL + _RS + j]
-            pa3 = W[_PL + 2 * _RS + j]
-            pg1 = W[_PL + 3 * _RS + j]
-            pg2 = W[_PL + 4 * _RS + j]
-            pb1 = W[_PL + 5 * _RS + j]
-            pb2 = W[_PL + 6 * _RS + j]
-            pf1 = W[_PL + 7 * _RS + j]
-            pf2 = W[_PL + 8 * _RS + j]
-            x1 = W[_Q1 + j]
-            x2 = W[_Q2 + j]
-            v1 = W[_W1 + j]
-            v2 = W[_W2 + j]
-            s1 = W[_S1 + j]
-            c1 = W[_C1 + j]
-            s2 = W[_S2 + j]
-            c2 = W[_C2 + j]
-            t1 = W[_TAU1 + j]
-            t2 = W[_TAU2 + j]
-            dh1 = W[_DH1 + j]
-            dh2 = W[_DH2 + j]
-            dn1 = W[_DN1 + j]
-            dn2 = W[_DN2 + j]
-            # stage 1
-            k1a, k1b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                             c1, s2, c2, c1 * c2 - s1 * s2, v1, v2,
-                             t1 + W[_DA1 + j], t2 + W[_DA2 + j])  # fmt: skip
-            # stage 2
-            u1 = v1 + hh * k1a
-            u2 = v2 + hh * k1b
-            s1, c1 = sincos(x1 + hh * v1)
-            s2, c2 = sincos(x2 + hh * v2)
-            k2a, k2b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                             c1, s2, c2, c1 * c2 - s1 * s2, u1, u2,
-                             t1 + dh1, t2 + dh2)  # fmt: skip
-            # stage 3
-            z1 = v1 + hh * k2a
-            z2 = v2 + hh * k2b
-            s1, c1 = sincos(x1 + hh * u1)
-            s2, c2 = sincos(x2 + hh * u2)
-            k3a, k3b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                             c1, s2, c2, c1 * c2 - s1 * s2, z1, z2,
-                             t1 + dh1, t2 + dh2)  # fmt: skip
-            # stage 4
-            p1 = v1 + h * k3a
-            p2 = v2 + h * k3b
-            s1, c1 = sincos(x1 + h * z1)
-            s2, c2 = sincos(x2 + h * z2)
-            k4a, k4b = accel(pa1, pa2, pa3, pg1, pg2, pb1, pb2, pf1, pf2,
-                             c1, s2, c2, c1 * c2 - s1 * s2, p1, p2,
-                             t1 + dn1, t2 + dn2)  # fmt: skip
-            y1 = x1 + h6 * (v1 + 2.0 * (u1 + z1) + p1)
-            y2 = x2 + h6 * (v2 + 2.0 * (u2 + z2) + p2)
-            W[_Q1 + j] = y1
-            W[_Q2 + j] = y2
-            W[_W1 + j] = v1 + h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
-            W[_W2 + j] = v2 + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
-            s1, c1 = sincos(y1)
-            s2, c2 = sincos(y2)
-            W[_S1 + j] = s1
-            W[_C1 + j] = c1
-            W[_S2 + j] = s2
-            W[_C2 + j] = c2
-            W[_DA1 + j] = dn1
-            W[_DA2 + j] = dn2
+        """One RK4 step of ``h`` s for every arm, torque held: all arms in a fast mode
+        (one vectorised loop; without friction terms if no arm of the block has friction),
+        then the few it was not valid for in the exact mode."""
+        n_big = 0  # an integer count: a float sum would need reassociation to vectorise
+        if friction:
+            for j in range(nb):
+                big = step(j, False, rk4_step_fast)
+                W[_BIG, j] = big
+                n_big += 1 if big != 0.0 else 0
+        else:
+            for j in range(nb):
+                big = step(j, False, rk4_step_fast_rigid)
+                W[_BIG, j] = big
+                n_big += 1 if big != 0.0 else 0
+        if n_big > 0:
+            for j in range(nb):
+                if W[_BIG, j] != 0.0:
+                    step(j, True, rk4_step_exact)
+        if varying:  # the disturbance at t + h is that at t of the next step
+            for j in range(nb):
+                W[_DA1, j] = W[_DN1, j]
+                W[_DA2, j] = W[_DN2, j]
 
     disturbance(0)
     for j in range(nb):
-        W[_DA1 + j] = W[_DN1 + j]
-        W[_DA2 + j] = W[_DN2 + j]
+        W[_DA1, j] = W[_DN1, j]
+        W[_DA2, j] = W[_DN2, j]
+        W[_DH1, j] = W[_DN1, j]  # constant disturbances stay in these rows
+        W[_DH2, j] = W[_DN2, j]
 
     for k in range(n_ctrl + 1):
         t = k * Tc
@@ -381,17 +386,17 @@ def _run_block(
             g4 = ref[0, k, 4]
             g5 = ref[0, k, 5]
             for j in range(nb):
-                W[_REF + j] = g0
-                W[_REF + _RS + j] = g1
-                W[_REF + 2 * _RS + j] = g2
-                W[_REF + 3 * _RS + j] = g3
-                W[_REF + 4 * _RS + j] = g4
-                W[_REF + 5 * _RS + j] = g5
+                W[_REF, j] = g0
+                W[_REF + 1, j] = g1
+                W[_REF + 2, j] = g2
+                W[_REF + 3, j] = g3
+                W[_REF + 4, j] = g4
+                W[_REF + 5, j] = g5
         else:
             for j in range(nb):
                 ri = ridx[j]
                 for c in range(6):
-                    W[_REF + c * _RS + j] = ref[ri, k, c]
+                    W[_REF + c, j] = ref[ri, k, c]
         # ---- controller, torque limits, metrics ----
         control(t, after, first)
         # ---- recording (decimated, on request) ----
@@ -400,48 +405,49 @@ def _run_block(
             for j in range(nb):
                 i = i0 + j
                 a1, a2 = accel(
-                    W[_PL + j], W[_PL + _RS + j], W[_PL + 2 * _RS + j],
-                    W[_PL + 3 * _RS + j], W[_PL + 4 * _RS + j], W[_PL + 5 * _RS + j],
-                    W[_PL + 6 * _RS + j], W[_PL + 7 * _RS + j], W[_PL + 8 * _RS + j],
-                    W[_C1 + j], W[_S2 + j], W[_C2 + j],
-                    W[_C1 + j] * W[_C2 + j] - W[_S1 + j] * W[_S2 + j], W[_W1 + j], W[_W2 + j],
-                    W[_TAU1 + j] + W[_DA1 + j], W[_TAU2 + j] + W[_DA2 + j],
+                    W[_PL, j], W[_PL + 1, j], W[_PL + 2, j],
+                    W[_PL + 3, j], W[_PL + 4, j], W[_PL + 5, j],
+                    W[_PL + 6, j], W[_PL + 7, j], W[_PL + 8, j],
+                    W[_C1, j], W[_S2, j], W[_C2, j],
+                    W[_C1, j] * W[_C2, j] - W[_S1, j] * W[_S2, j], W[_W1, j], W[_W2, j],
+                    W[_TAU1, j] + W[_DA1, j], W[_TAU2, j] + W[_DA2, j],
                 )  # fmt: skip
-                rec[0, kr, i] = W[_Q1 + j]
-                rec[1, kr, i] = W[_Q2 + j]
-                rec[2, kr, i] = W[_W1 + j]
-                rec[3, kr, i] = W[_W2 + j]
+                rec[0, kr, i] = W[_Q1, j]
+                rec[1, kr, i] = W[_Q2, j]
+                rec[2, kr, i] = W[_W1, j]
+                rec[3, kr, i] = W[_W2, j]
                 rec[4, kr, i] = a1
                 rec[5, kr, i] = a2
-                rec[6, kr, i] = W[_TAU1 + j]
-                rec[7, kr, i] = W[_TAU2 + j]
+                rec[6, kr, i] = W[_TAU1, j]
+                rec[7, kr, i] = W[_TAU2, j]
                 for f in range(4):
-                    rec[8 + f, kr, i] = W[_OUT + f * _RS + j]
-                rec[12, kr, i] = W[_DA1 + j]
-                rec[13, kr, i] = W[_DA2 + j]
-                rec[14, kr, i] = W[_OUT + 4 * _RS + j]
-                rec[15, kr, i] = W[_OUT + 5 * _RS + j]
+                    rec[8 + f, kr, i] = W[_OUT + f, j]
+                rec[12, kr, i] = W[_DA1, j]
+                rec[13, kr, i] = W[_DA2, j]
+                rec[14, kr, i] = W[_OUT + 4, j]
+                rec[15, kr, i] = W[_OUT + 5, j]
         if k == n_ctrl:
             break
         # ---- plant: n_sub RK4 steps with the torque held ----
         for sub in range(n_sub):
             m = 2 * (k * n_sub + sub)
-            disturbance(m + 1)
-            disturbance(m + 2)
+            if varying:
+                for mm in range(m + 1, m + 3):  # t + h/2, t + h (one copy of the code)
+                    disturbance(mm)
             rk4()
         # ---- divergence: mark, keep the failing state, restart the arm at rest ----
         n_bad = 0
         for j in range(nb):
-            size = abs(W[_Q1 + j]) + abs(W[_Q2 + j])
-            rate = abs(W[_W1 + j]) + abs(W[_W2 + j])
+            size = abs(W[_Q1, j]) + abs(W[_Q2, j])
+            rate = abs(W[_W1, j]) + abs(W[_W2, j])
             n_bad += 0 if (size <= q_lim and rate <= qd_lim) else 1
         if n_bad > 0:
             t_next = (k + 1) * Tc
             for j in range(nb):
-                q1 = W[_Q1 + j]
-                q2 = W[_Q2 + j]
-                w1 = W[_W1 + j]
-                w2 = W[_W2 + j]
+                q1 = W[_Q1, j]
+                q2 = W[_Q2, j]
+                w1 = W[_W1, j]
+                w2 = W[_W2, j]
                 bad_f = not (np.isfinite(q1) and np.isfinite(q2)
                              and np.isfinite(w1) and np.isfinite(w2))  # fmt: skip
                 bad_l = (abs(q1) > q_lim or abs(q2) > q_lim
@@ -457,25 +463,25 @@ def _run_block(
                         fail[3, i] = w1
                         fail[4, i] = w2
                     s0, c0 = sincos(0.0)
-                    W[_Q1 + j] = 0.0
-                    W[_Q2 + j] = 0.0
-                    W[_W1 + j] = 0.0
-                    W[_W2 + j] = 0.0
-                    W[_S1 + j] = s0
-                    W[_C1 + j] = c0
-                    W[_S2 + j] = s0
-                    W[_C2 + j] = c0
+                    W[_Q1, j] = 0.0
+                    W[_Q2, j] = 0.0
+                    W[_W1, j] = 0.0
+                    W[_W2, j] = 0.0
+                    W[_S1, j] = s0
+                    W[_C1, j] = c0
+                    W[_S2, j] = s0
+                    W[_C2, j] = c0
     for j in range(nb):
         i = i0 + j
         for r in range(11):
-            acc[r, 0, i] = W[_AC + r * _RS + j]
-            acc[r, 1, i] = W[_AC + (11 + r) * _RS + j]
+            acc[r, 0, i] = W[_AC + r, j]
+            acc[r, 1, i] = W[_AC + 11 + r, j]
         for r in range(cstate.shape[0]):
             cstate[r, i] = cs[r, j]
-        x0[0, i] = W[_Q1 + j]
-        x0[1, i] = W[_Q2 + j]
-        x0[2, i] = W[_W1 + j]
-        x0[3, i] = W[_W2 + j]
+        x0[0, i] = W[_Q1, j]
+        x0[1, i] = W[_Q2, j]
+        x0[2, i] = W[_W1, j]
+        x0[3, i] = W[_W2, j]
 
 
 @njit(cache=True, parallel=True, nogil=True, error_model="numpy")
@@ -490,6 +496,8 @@ def run_batch(
     evenly (in multiples of 8, the widest SIMD width) so that every thread has work.  An
     arm's arithmetic does not depend on its block, so results do not either.
     """
+    if cpar.shape[0] > CP_MAX or cstate.shape[0] > CS_MAX:
+        raise ValueError("controller has more parameter or state rows than the loop holds")
     n = plant.shape[1]
     per_thread = (n + n_threads - 1) // n_threads
     size = min(BLOCK, max(8, (per_thread + 7) // 8 * 8))
