@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from armlab.numerics.fastmath import sincos
+from armlab.numerics.fastmath import ROT_MAX, clip, fmax, fmin, rotate, sincos
 from armlab.numerics.rng import hash_normal, hash_uniform
 
 
@@ -45,3 +45,72 @@ def test_hash_uniform_is_uniform_and_depends_only_on_its_counters():
 def test_hash_normal_has_unit_variance():
     z = np.array([hash_normal(np.uint64(9), 0, n) for n in range(20_000)])
     assert abs(z.mean()) < 0.03 and abs(z.std() - 1.0) < 0.03
+
+
+@njit
+def _rotate_many(s0, c0, d):
+    s = np.empty_like(d)
+    c = np.empty_like(d)
+    for i in range(d.size):
+        s[i], c[i] = rotate(s0[i], c0[i], d[i])
+    return s, c
+
+
+def test_rotation_by_small_increments_matches_libm():
+    rng = np.random.default_rng(1)
+    x = rng.uniform(-7, 7, 100_000)
+    d = rng.uniform(-ROT_MAX, ROT_MAX, x.size)
+    s, c = _rotate_many(np.sin(x), np.cos(x), d)
+    # the sin/cos of x + d, not of the rounded sum: compare in extended precision
+    xl = x.astype(np.longdouble) + d.astype(np.longdouble)
+    assert np.abs(s - np.sin(xl)).max() < 6e-16
+    assert np.abs(c - np.cos(xl)).max() < 6e-16
+
+
+@njit
+def _minmax(a, b):
+    return fmin(a, b), fmax(a, b), clip(a, -1.0, 1.0)
+
+
+def test_select_min_max_follow_python_builtins():
+    values = [-2.0, -1.0, -0.0, 0.0, 0.5, 1.0, 3.0, np.inf, -np.inf, np.nan]
+    for a in values:
+        for b in values:
+            lo, hi, cl = _minmax(a, b)
+            for got, want in ((lo, min(a, b)), (hi, max(a, b)), (cl, min(max(a, -1.0), 1.0))):
+                assert (np.isnan(got) and np.isnan(want)) or (
+                    got == want and np.signbit(got) == np.signbit(want)
+                )
+
+
+def test_wide_vectors_respect_the_opt_out_and_user_settings():
+    import subprocess
+    import sys
+
+    code = (
+        "import armlab; from armlab.numerics.target import vector_width_bits; "
+        "from numba.core import config; print(vector_width_bits(), config.CPU_FEATURES)"
+    )
+
+    def run(**env):
+        import os
+
+        e = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_CPU")}
+        e.pop("ARMLAB_WIDE_VECTORS", None)
+        e.update(env)
+        out = subprocess.run([sys.executable, "-c", code], env=e, capture_output=True,
+                             text=True, check=True)  # fmt: skip
+        return out.stdout.split()
+
+    from numba.core.codegen import get_host_cpu_features
+
+    has_512 = "+avx512f" in get_host_cpu_features().split(",")
+    width, features = run()
+    if has_512:
+        assert int(width) == 512 and features.endswith(",-prefer-256-bit")
+    else:
+        assert int(width) <= 256 and features == "None"
+    width, features = run(ARMLAB_WIDE_VECTORS="0")
+    assert int(width) <= 256 and features == "None"
+    width, features = run(NUMBA_CPU_FEATURES="+avx2")
+    assert features == "+avx2"  # the user's setting wins

@@ -716,14 +716,17 @@ class _Progress:
 # --------------------------------------------------------------------------- execution
 
 
+_RUNS_PER_THREAD = 512
+
+
 def _groups(plan: Plan, chunks: list[int], threads: int | None) -> Iterable[list[int]]:
-    """Consecutive chunks whose runs fill every thread block of the compiled loop."""
+    """Consecutive chunks simulated in one batch: at least ``_RUNS_PER_THREAD`` runs per
+    thread, so that every thread has several blocks of the loop and the per-call setup is
+    shared."""
     import numba
 
-    from armlab.sim import loop
-
     n_threads = threads or numba.get_num_threads()
-    target = max(plan.study.chunk_size, getattr(loop, "BLOCK", 512) * n_threads)
+    target = max(plan.study.chunk_size, _RUNS_PER_THREAD * n_threads)
     group: list[int] = []
     size = 0
     for c in chunks:

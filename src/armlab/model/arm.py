@@ -86,6 +86,22 @@ def _mat(m11: ArrayLike, m12: ArrayLike, m21: ArrayLike, m22: ArrayLike) -> Floa
     return np.stack([np.stack([m11, m12], axis=-1), np.stack([m21, m22], axis=-1)], axis=-2)
 
 
+def lumped_parameters(m1, m2, l1, l2, lc1, lc2, I1, I2, payload):
+    """``(a1, a2, a3, p4, p5)`` of arms given by their fields (floats or equal-shape arrays).
+
+    ``a1 = m1 lc1^2 + I1 + (m2 + mp) l1^2``, ``a2 = m2 lc2^2 + I2 + mp l2^2``,
+    ``a3 = p5 l1`` (kg m^2), ``p4 = m1 lc1 + (m2 + mp) l1``, ``p5 = m2 lc2 + mp l2`` (kg m);
+    thesis eq. 3.20 generalised (``docs/architecture.md``).  :meth:`TwoLinkArm.lumped` and
+    the batch engine's vectorised setup both use this one formula.
+    """
+    a1 = m1 * lc1**2 + I1 + (m2 + payload) * l1**2
+    a2 = m2 * lc2**2 + I2 + payload * l2**2
+    p5 = m2 * lc2 + payload * l2
+    a3 = p5 * l1
+    p4 = m1 * lc1 + (m2 + payload) * l1
+    return a1, a2, a3, p4, p5
+
+
 @dataclass(frozen=True, kw_only=True)
 class TwoLinkArm:
     """Parameters of a two-link planar arm swinging in the vertical plane.
@@ -179,13 +195,11 @@ class TwoLinkArm:
             ``a1, a2, a3`` in kg m^2 and ``p4, p5`` in kg m, as defined in the module
             docstring (``docs/architecture.md``).
         """
-        mp = self.payload
-        a1 = self.m1 * self.lc1**2 + self.I1 + (self.m2 + mp) * self.l1**2
-        a2 = self.m2 * self.lc2**2 + self.I2 + mp * self.l2**2
-        p5 = self.m2 * self.lc2 + mp * self.l2
-        a3 = p5 * self.l1
-        p4 = self.m1 * self.lc1 + (self.m2 + mp) * self.l1
-        return np.array([a1, a2, a3, p4, p5], dtype=float)
+        return np.array(
+            lumped_parameters(self.m1, self.m2, self.l1, self.l2, self.lc1, self.lc2,
+                              self.I1, self.I2, self.payload),
+            dtype=float,
+        )  # fmt: skip
 
     def parameters(self) -> FloatArray:
         """Return the constant parameter vector ``phi`` of the linear parameterisation.

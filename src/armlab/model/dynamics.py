@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from armlab.model.arm import lumped_parameters
 from armlab.numerics import inline_jit
 
 PLANT_FIELDS = ("a1", "a2", "a3", "g1", "g2", "b1", "b2", "fc1", "fc2")
@@ -23,10 +24,19 @@ PLANT_FIELDS = ("a1", "a2", "a3", "g1", "g2", "b1", "b2", "fc1", "fc2")
 
 def plant_row(arm) -> np.ndarray:
     """Return the 9 lumped plant numbers of ``arm`` in ``PLANT_FIELDS`` order."""
-    a1, a2, a3, p4, p5 = arm.lumped()
-    return np.array(
-        [a1, a2, a3, arm.g * p4, arm.g * p5, arm.b1, arm.b2, arm.fc1, arm.fc2], dtype=np.float64
-    )
+    return plant_rows([arm])[:, 0]
+
+
+_ARM_FIELDS = ("m1", "m2", "l1", "l2", "lc1", "lc2", "I1", "I2", "payload", "g",
+               "b1", "b2", "fc1", "fc2")  # fmt: skip
+
+
+def plant_rows(arms) -> np.ndarray:
+    """The plant rows of many arms at once: shape (9, len(arms)), ``PLANT_FIELDS`` order."""
+    f = np.array([[getattr(a, name) for name in _ARM_FIELDS] for a in arms], dtype=np.float64).T
+    m1, m2, l1, l2, lc1, lc2, I1, I2, mp, g, b1, b2, fc1, fc2 = f
+    a1, a2, a3, p4, p5 = lumped_parameters(m1, m2, l1, l2, lc1, lc2, I1, I2, mp)
+    return np.stack([a1, a2, a3, g * p4, g * p5, b1, b2, fc1, fc2])
 
 
 @inline_jit

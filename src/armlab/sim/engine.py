@@ -20,7 +20,7 @@ from armlab.control.base import Controller
 from armlab.disturbance import NONE, Disturbance, compile_disturbances
 from armlab.errors import ParameterError, SamplingWarning, SimulationError
 from armlab.model import TwoLinkArm
-from armlab.model.dynamics import plant_row
+from armlab.model.dynamics import plant_rows
 from armlab.sim import loop as L
 from armlab.sim.kernels import loop_module
 from armlab.sim.result import SimulationResult
@@ -206,6 +206,19 @@ def _pair(name: str, v: Any) -> np.ndarray:
     return a
 
 
+def _limit(name: str, v: Any) -> np.ndarray:
+    lim = _pair(name, v)
+    if np.any(lim <= 0):
+        raise ParameterError(f"`{name}` must be > 0, got {v!r}")
+    return lim
+
+
+def _seed(seed: Any) -> int:
+    if not (isinstance(seed, int | np.integer) and 0 <= int(seed) < 2**64):
+        raise ParameterError(f"`seed` must be an integer in [0, 2**64), got {seed!r}")
+    return int(seed)
+
+
 def _ref_key(ref: Reference) -> str:
     return repr(ref.to_dict())
 
@@ -345,8 +358,11 @@ def _simulate_group(
     ref_keys: dict[str, int] = {}
     ref_list: list[Reference] = []
     ref_idx = np.empty(n, dtype=np.int64)
+    key_of: dict[int, str] = {}  # id(reference) -> key: to_dict once per object
     for k, r in enumerate(runs):
-        key = _ref_key(r.reference)
+        key = key_of.get(id(r.reference))
+        if key is None:
+            key = key_of[id(r.reference)] = _ref_key(r.reference)
         if key not in ref_keys:
             ref_keys[key] = len(ref_list)
             ref_list.append(r.reference)
@@ -358,8 +374,8 @@ def _simulate_group(
         ref[k, :, 2:4] = qdr
         ref[k, :, 4:6] = qddr
 
-    plant = _columns([r.plant for r in runs], plant_row)
-    cpar = _columns([r.controller for r in runs], lambda c: c.param_row())
+    plant = _columns([r.plant for r in runs], plant_rows)
+    cpar = _columns([r.controller for r in runs], _stacked(lambda c: c.param_row()))
     n_state = max(1, len(ctrl_cls.state_names))
     if cpar.shape[0] > L.CP_MAX or n_state > L.CS_MAX:
         raise ParameterError(
@@ -367,24 +383,16 @@ def _simulate_group(
             f"state rows; the compiled loop holds at most {L.CP_MAX} and {L.CS_MAX}"
         )
     cstate = np.zeros((n_state, n))
-    x0 = np.empty((4, n))
-    tau_max = np.empty((2, n))
-    seeds = np.empty(n, dtype=np.uint64)
-    for k, r in enumerate(runs):
-        q0 = _pair("q0", r.q0)
-        qd0 = _pair("qd0", r.qd0)
-        x0[:2, k] = q0
-        x0[2:, k] = qd0
-        if ctrl_cls.state_names:
-            cstate[:, k] = r.controller.initial_state(q0, qd0, ref[ref_idx[k], 0])
-        lim = _pair("torque_limit", r.torque_limit)
-        if np.any(lim <= 0):
-            raise ParameterError(f"`torque_limit` must be > 0, got {r.torque_limit!r}")
-        tau_max[:, k] = lim
-        if not (isinstance(r.seed, int | np.integer) and 0 <= int(r.seed) < 2**64):
-            raise ParameterError(f"`seed` must be an integer in [0, 2**64), got {r.seed!r}")
-        seeds[k] = np.uint64(int(r.seed))
-    boundary = _columns([r.controller for r in runs], lambda c: c.boundary())
+    x0 = np.concatenate([_values("q0", [r.q0 for r in runs], _pair).T,
+                         _values("qd0", [r.qd0 for r in runs], _pair).T])  # fmt: skip
+    tau_max = np.ascontiguousarray(
+        _values("torque_limit", [r.torque_limit for r in runs], _limit).T
+    )
+    seeds = np.array([_seed(r.seed) for r in runs], dtype=np.uint64)
+    if ctrl_cls.state_names:
+        for k, r in enumerate(runs):
+            cstate[:, k] = r.controller.initial_state(x0[:2, k], x0[2:, k], ref[ref_idx[k], 0])
+    boundary = _columns([r.controller for r in runs], _stacked(lambda c: c.boundary()))
     phi = np.where(np.isnan(boundary), np.inf, boundary)
     if not np.all(np.isfinite(x0)):
         raise ParameterError("`q0` / `qd0` must be finite")
@@ -437,19 +445,44 @@ def _simulate_group(
     )
 
 
-def _columns(objects: Sequence[Any], column: Any) -> np.ndarray:
-    """``np.stack([column(o) for o in objects], axis=1)``, calling ``column`` once per
-    distinct object (runs of a batch usually share their plant and controller objects)."""
+def _columns(objects: Sequence[Any], columns: Any) -> np.ndarray:
+    """``columns(distinct)[:, index]``: ``columns`` builds the (rows, n) array of a list of
+    distinct objects once (runs of a batch usually share their plant and controller
+    objects), and each run gets the column of its object."""
     first: dict[int, int] = {}
-    distinct: list[np.ndarray] = []
+    distinct: list[Any] = []
     index = np.empty(len(objects), dtype=np.int64)
     for k, o in enumerate(objects):
         j = first.get(id(o))
         if j is None:
             j = first[id(o)] = len(distinct)
-            distinct.append(np.asarray(column(o), dtype=np.float64))
+            distinct.append(o)
         index[k] = j
-    return np.ascontiguousarray(np.stack(distinct, axis=1)[:, index])
+    return np.ascontiguousarray(np.asarray(columns(distinct), dtype=np.float64)[:, index])
+
+
+def _stacked(row: Any) -> Any:
+    """``columns`` for :func:`_columns` from a function of one object."""
+    return lambda objs: np.stack([np.asarray(row(o), dtype=np.float64) for o in objs], axis=1)
+
+
+def _values(name: str, values: Sequence[Any], convert: Any) -> np.ndarray:
+    """``np.stack([convert(name, v) for v in values])``, converting each distinct value once."""
+    seen: dict[Any, np.ndarray] = {}
+    out = []
+    for v in values:
+        try:
+            a = seen.get(v)
+        except TypeError:  # unhashable (a list): convert it each time
+            a = None
+        if a is None:
+            a = convert(name, v)
+            try:
+                seen[v] = a
+            except TypeError:
+                pass
+        out.append(a)
+    return np.stack(out)
 
 
 def _finish_metrics(acc, config, n_ctrl, k_after, status, no_layer) -> dict[str, np.ndarray]:
