@@ -102,8 +102,6 @@ BAD = [
         ["random[2]", "low` > 0"],
     ),
     ("[[random]]\npath = 'plant.m2'\ndistribution = 'gamma'\n", ["random[2].distribution"]),
-    ("[[grid]]\npath = 'sim.t_final'\nvalues = [1.0, 2.0]\n", ["grid[2]", "may not vary"]),
-    ("[[grid]]\npath = 'controller.type'\nvalues = ['pd_gravity']\n", ["grid[2]", "may not vary"]),
     ("[[grid]]\npath = 'plant.m1'\nvalues = [1.0]\n", ["grid[2]", "`grid[0]` varies"]),
     ("[[grid]]\npath = ['plant.m2', 'plant.l2']\nvalues = [1.0]\n", ["grid[2]", "needs a `name`"]),
     ("[[grid]]\npath = 'plant.m2'\nname = 'status'\nvalues = [1.0]\n", ["result column"]),

@@ -16,6 +16,7 @@ import pytest
 
 from armlab.batch import ResumeError, load_study, make_plan, run_sweep, wilson_interval
 from armlab.batch.sweep import RunBuilder, _build, same_run
+from armlab.errors import SamplingWarning
 from tests.batch.conftest import SMALL, assert_same_rows, read_rows, write_study
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -135,8 +136,9 @@ def test_fast_builder_equals_scenario_path(small_study):
     assert plan.fast
     fast = _build(plan, 0, 12)[0]
     slow = RunBuilder(plan.base, st)
-    for i, run in enumerate(fast):
-        assert same_run(run, slow.slow(st.realise(i)[1]))
+    for i, (run, config) in enumerate(fast):
+        ref_run, ref_config = slow.slow(st.realise(i)[1])
+        assert same_run(run, ref_run) and config == ref_config
 
 
 def test_invalid_draws_become_rows(tmp_path):
@@ -241,3 +243,45 @@ def test_resume_after_kill(tmp_path, reference_sweep):
     table = read_rows(run_sweep(study, out, resume=True, progress=False))
     assert_same_rows(table, ref)
     assert (out / "runs.parquet").read_bytes() == (ref_out / "runs.parquet").read_bytes()
+
+
+MIXED = """
+name = "mixed"
+base = "thesis_dist3"
+root_seed = 3
+chunk_size = 3
+
+[overrides]
+"sim.t_final" = 0.3
+"sim.transient" = 0.1
+"sim.control_rate" = 2500.0
+
+[[grid]]
+path = "controller.type"
+values = ["smc", "pd_gravity", "integral_smc"]
+
+[[grid]]
+path = "sim.dt"
+values = [2e-4, 1e-4]
+"""
+
+
+def test_a_sweep_may_vary_controller_type_and_sim_settings(tmp_path):
+    from armlab.batch import load_plan
+    from armlab.sim import simulate_batch
+
+    study = write_study(tmp_path, MIXED)
+    with pytest.warns(SamplingWarning, match="integral_smc"):  # 2.5 kHz is slow for it
+        table = read_rows(run_sweep(study, tmp_path / "out", progress=False))
+    assert table.num_rows == 6 and all(table.column("success").to_pylist())
+    assert table.column("controller.type").to_pylist() == [
+        "smc", "smc", "pd_gravity", "pd_gravity", "integral_smc", "integral_smc"
+    ]  # fmt: skip
+    plan = load_plan(tmp_path / "out")
+    for i in range(6):
+        sc = plan.scenario(i)
+        assert sc.controller.type == table.column("controller.type")[i].as_py()
+        res = simulate_batch([sc.to_run()], sc.sim_config(), warn=False)
+        assert res.metrics["iae"][0, 0] == table.column("iae_1")[i].as_py()
+        tv = table.column("torque_variation_2")[i].as_py()
+        assert res.metrics["torque_variation"][0, 1] == tv

@@ -65,10 +65,6 @@ RESERVED_COLUMNS = frozenset(
 
 DISTRIBUTIONS = ("uniform", "normal", "log-uniform", "integers")
 
-#: Key paths that may not vary within a study: one chunk is one compiled batch with one
-#: controller class and one set of time settings.
-_FIXED_PREFIXES = ("sim", "controller.type")
-
 _PATH_RE = re.compile(r"^[A-Za-z_]\w*(\[\d+\])*(\.\w+(\[\d+\])*)*$")
 
 
@@ -82,13 +78,6 @@ def _check_path(p: str) -> str:
             f"key path {p!r} must be dotted names into the scenario, e.g. 'plant.m1' or "
             "'initial.q[0]'"
         )
-    for fixed in _FIXED_PREFIXES:
-        if p == fixed or p.startswith(fixed + ".") or fixed.startswith(p + "."):
-            raise ValueError(
-                f"key path {p!r} may not vary: all runs of a sweep share the controller type "
-                f"and the `sim` settings (put fixed values under [overrides], or write one "
-                f"study per setting)"
-            )
     return p
 
 

@@ -464,6 +464,8 @@ def _markdown(s: dict[str, Any], plan) -> str:
             "",
             f"{tp['runs_this_session']} runs in {tp['seconds']:.2f} s ({tp['backend']}): "
             f"{tp['runs_per_s']:.1f} runs/s, {tp['arm_steps_per_s']:.3g} arm-steps/s "
-            f"({tp['steps_per_run']} RK4 steps per run).",
+            f"({tp['steps_per_run']} RK4 steps per run"
+            + (" of the base scenario; the study varies `sim`" if tp.get("varies_sim") else "")
+            + ").",
         ]
     return "\n".join(lines) + "\n"

@@ -71,7 +71,8 @@ def _version() -> str:
 
 @dataclass(frozen=True)
 class Column:
-    """One input column group: ``kind`` is 'int', 'float', 'vector' (m floats) or 'json'."""
+    """One input column group: ``kind`` is 'int', 'float', 'vector' (m floats), 'str' or
+    'json' (any other TOML value, stored as its JSON text)."""
 
     name: str
     kind: str
@@ -96,6 +97,8 @@ def _kind_of(values: Sequence[Any]) -> tuple[str, int]:
         isinstance(v, list | tuple) and all(num(x) for x in v) for v in values
     ):
         return "vector", sizes.pop()
+    if all(isinstance(v, str) for v in values):
+        return "str", 1
     return "json", 1
 
 
@@ -147,9 +150,9 @@ class Plan:
     base_dict: dict[str, Any]
     digest: str
     version: str
-    steps_per_run: int
+    steps_per_run: int  # RK4 steps of a run of the base scenario (the study may vary `sim`)
     columns: list[tuple[Column, str]] = field(default_factory=list)
-    controller_type: str = ""
+    varies_sim: bool = False
     fast: bool = False
     _config: Any = None
     _builder: Any = None
@@ -245,19 +248,17 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
     except ScenarioError as e:
         raise ScenarioError(f"{src}: `overrides`: {e}") from None
     config = base.sim_config()
-    ctrl_type = base.controller.type
     for index in study.validation_indices():
         values, overrides = study.realise(index)
         try:
             sc = base.with_overrides(overrides)
             sc.to_run()
+            sc.sim_config()
         except (ArmlabError, ValueError, TypeError) as e:
             where = _blame(study, overrides, str(e))
             raise ScenarioError(
                 f"{src}: {where}: applied to base scenario {study.base!r} (run {index}): {e}"
             ) from None
-        if sc.sim_config() != config or sc.controller.type != ctrl_type:  # pragma: no cover
-            raise ScenarioError("invalid study: the varied keys change the sim settings")
     n_ctrl = config.n_ctrl
     plan = Plan(
         study=study,
@@ -269,7 +270,7 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
         version=_version(),
         steps_per_run=int(n_ctrl * config.n_sub),
         columns=_input_columns(study),
-        controller_type=ctrl_type,
+        varies_sim=any(_section(p) == "sim" for _, e in study.entries() for p in e.paths),
     )
     plan.digest = study.digest({"base": plan.base_dict, "version": plan.version})
     builder = RunBuilder(base, study)
@@ -328,16 +329,16 @@ class RunBuilder:
         self.fast = True
 
     def slow(self, overrides: dict[str, Any]):
+        """``(run, sim config)`` by the reference path."""
         sc = self.base.with_overrides(overrides) if overrides else self.base
-        if sc.controller.type != self.base.controller.type or sc.sim != self.base.sim:
-            raise ScenarioError("the varied keys change the controller type or sim settings")
-        return sc.to_run()
+        return sc.to_run(), sc.sim_config()
 
     def build(self, overrides: dict[str, Any]):
+        """``(run, sim config)`` of a run (the fast path never changes the sim settings)."""
         if not self.fast or not overrides:
             return self.slow(overrides)
         try:
-            return self._fast(overrides)
+            return self._fast(overrides), self.base.sim_config()
         except Exception:  # noqa: BLE001 - let the reference path give the message
             return self.slow(overrides)
 
@@ -406,7 +407,7 @@ class RunBuilder:
             except Exception:  # noqa: BLE001
                 self.fast = False
                 return False
-            if not same_run(a, self.slow(overrides)):
+            if not same_run(a, self.slow(overrides)[0]):
                 self.fast = False
                 return False
         return True
@@ -438,7 +439,8 @@ def same_run(a, b) -> bool:
 
 
 def _build(plan: Plan, start: int, stop: int):
-    """Runs of ``[start, stop)``: ``(runs, positions, values, seeds, errors)``."""
+    """Runs of ``[start, stop)``: ``(items, positions, values, seeds, errors)``; ``items``
+    are ``(run, sim config)`` of the runs that built."""
     builder = plan.builder()
     runs, pos, vals, seeds, errors = [], [], [], [], []
     for k, index in enumerate(range(start, stop)):
@@ -446,25 +448,29 @@ def _build(plan: Plan, start: int, stop: int):
         vals.append(values)
         err = ""
         try:
-            run = builder.build(overrides)
+            run, config = builder.build(overrides)
         except (ArmlabError, ValueError, TypeError) as e:
             err = str(e) or type(e).__name__
             seed = overrides.get("seed", plan.base.seed)
             seeds.append(int(seed) if isinstance(seed, int) and 0 <= seed < 2**64 else 0)
         else:
-            runs.append(run)
+            runs.append((run, config))
             pos.append(k)
             seeds.append(int(run.seed))
         errors.append(err)
     return runs, pos, vals, seeds, errors
 
 
-def _simulate(plan: Plan, runs: list, threads: int | None):
+def _simulate(plan: Plan, items: list, threads: int | None):
+    """One :func:`~armlab.sim.simulate_batch` call for ``(run, config)`` items (it groups
+    them by controller law and time settings)."""
     from armlab.sim import simulate_batch
 
+    runs = [r for r, _ in items]
+    configs = [c for _, c in items]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the sampling warning is given once, by the plan
-        return simulate_batch(runs, plan.config(), threads=threads, warn=False)
+        return simulate_batch(runs, configs, threads=threads, warn=False)
 
 
 def _table(plan: Plan, start: int, stop: int, built, result, offset: int = 0):
@@ -484,6 +490,8 @@ def _table(plan: Plan, start: int, stop: int, built, result, offset: int = 0):
             arr = np.asarray(raw, dtype=np.float64).reshape(n, col.size)
             for k, name in enumerate(col.names()):
                 cols[name] = pa.array(arr[:, k])
+        elif col.kind == "str":
+            cols[col.name] = pa.array(raw, pa.string())
         else:
             cols[col.name] = pa.array([json.dumps(x, sort_keys=True) for x in raw], pa.string())
     cols["seed"] = pa.array(np.asarray(seeds, dtype=np.uint64))
@@ -742,15 +750,16 @@ def _groups(plan: Plan, chunks: list[int], threads: int | None) -> Iterable[list
 
 def _sampling_warning(plan: Plan) -> str | None:
     """The controller's sampling-rate warning for the base run or any check run."""
-    period = plan.config().period
     builder = plan.builder()
     for index in [None, *plan.study.validation_indices()]:
         try:
-            run = builder.build(plan.study.realise(index)[1]) if index is not None else None
-            run = run or plan.base.to_run()
+            if index is None:
+                run, config = plan.base.to_run(), plan.config()
+            else:
+                run, config = builder.build(plan.study.realise(index)[1])
         except (ArmlabError, ValueError, TypeError):  # pragma: no cover - checked by the plan
             continue
-        msg = run.controller.sampling_warning(period)
+        msg = run.controller.sampling_warning(config.period)
         if msg:
             return msg if index is None else f"run {index} (and maybe others): {msg}"
     return None
@@ -841,6 +850,7 @@ def run_sweep(
         "runs_per_s": rps,
         "arm_steps_per_s": sps,
         "steps_per_run": plan.steps_per_run,
+        "varies_sim": plan.varies_sim,
         "backend": "dask-scheduler"
         if scheduler
         else (f"dask-local-{workers}" if workers else "in-process"),
