@@ -251,3 +251,20 @@ def test_one_batch_of_the_seven_thesis_cases_equals_their_single_runs():
         for row, name in ((0, "q"), (2, "qd"), (6, "tau")):
             got = batch.trajectories[row : row + 2, :, k].T
             np.testing.assert_allclose(got, getattr(one, name), rtol=0, atol=1e-12, err_msg=sc.name)
+
+
+def test_one_compiled_loop_per_law_whatever_the_batch():
+    """Batch size, recording and disturbances never change the loop's argument types
+    (a second signature would compile the whole loop again, about 15 s)."""
+    from armlab.sim.kernels import loop_module
+
+    ctrl = make_controller("smc")
+    base = Run(controller=ctrl, reference=THESIS_SLOW)
+    cfg = SimConfig(t_final=0.05, transient=0.0)
+    simulate_batch([base], cfg)
+    simulate_batch([base] * 3, cfg, record_stride=5)
+    simulate_batch([dataclasses.replace(base, disturbance=THESIS_SET_3, q0=(0.1, 0.2), seed=k)
+                    for k in range(70)], cfg)  # fmt: skip
+    simulate(TwoLinkArm(m1=1.2), ctrl, THESIS_FAST, THESIS_SET_1, config=cfg)
+    kernel = loop_module(ctrl.compiled_law())
+    assert len(kernel.run_batch.signatures) == 1  # loaded or compiled, once

@@ -383,8 +383,9 @@ def _simulate_group(
             f"state rows; the compiled loop holds at most {L.CP_MAX} and {L.CS_MAX}"
         )
     cstate = np.zeros((n_state, n))
-    x0 = np.concatenate([_values("q0", [r.q0 for r in runs], _pair).T,
-                         _values("qd0", [r.qd0 for r in runs], _pair).T])  # fmt: skip
+    x0 = np.empty((4, n))  # C order: numba compiles one loop per array layout
+    x0[:2] = _values("q0", [r.q0 for r in runs], _pair).T
+    x0[2:] = _values("qd0", [r.qd0 for r in runs], _pair).T
     tau_max = np.ascontiguousarray(
         _values("torque_limit", [r.torque_limit for r in runs], _limit).T
     )
@@ -418,6 +419,9 @@ def _simulate_group(
 
     if threads is not None:
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    arrays = (plant, cpar, cstate, x0, ref, ref_idx, cd.dtab, cd.dtab_idx, cd.dpar, seeds,
+              cd.dflags, tau_max, phi)  # fmt: skip
+    assert all(a.flags.c_contiguous for a in arrays)  # else numba compiles the loop again
     kernel(
         plant, cpar, cstate, x0, ref, ref_idx, cd.dtab, cd.dtab_idx, cd.dpar, seeds, cd.dflags,
         tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, stride, rec, acc, status, fail,
