@@ -342,21 +342,21 @@ def _run_block(
         W[_C2, j] = c2
         return big
 
+    def fast_pass(kernel):
+        """Every arm in a fast mode; returns how many it was not valid for (an integer
+        count: a float sum would need reassociation to vectorise)."""
+        n_big = 0
+        for j in range(nb):
+            big = step(j, False, kernel)
+            W[_BIG, j] = big
+            n_big += 1 if big != 0.0 else 0
+        return n_big
+
     def rk4():
         """One RK4 step of ``h`` s for every arm, torque held: all arms in a fast mode
         (one vectorised loop; without friction terms if no arm of the block has friction),
         then the few it was not valid for in the exact mode."""
-        n_big = 0  # an integer count: a float sum would need reassociation to vectorise
-        if friction:
-            for j in range(nb):
-                big = step(j, False, rk4_step_fast)
-                W[_BIG, j] = big
-                n_big += 1 if big != 0.0 else 0
-        else:
-            for j in range(nb):
-                big = step(j, False, rk4_step_fast_rigid)
-                W[_BIG, j] = big
-                n_big += 1 if big != 0.0 else 0
+        n_big = fast_pass(rk4_step_fast) if friction else fast_pass(rk4_step_fast_rigid)
         if n_big > 0:
             for j in range(nb):
                 if W[_BIG, j] != 0.0:
