@@ -4,7 +4,7 @@ LLVM's cost model for recent Intel cores (Ice Lake and later) carries the tuning
 ``prefer-256-bit``: even with AVX-512 it vectorises loops 4 doubles wide, to avoid the
 clock drop that 512-bit instructions cost on the first AVX-512 parts.  armlab's batch loop
 is pure arithmetic over arms, and on this project's machines 8 doubles a vector runs it
-1.3-1.4x faster (``benchmarks/batch.py`` prints both).  :func:`prefer_wide_vectors`
+1.1-1.4x faster (``benchmarks/batch.py`` prints both).  :func:`prefer_wide_vectors`
 therefore sets numba's ``CPU_FEATURES`` to the host's features minus that flag.
 
 This is process-wide: it applies to every function numba compiles afterwards, the
