@@ -32,7 +32,7 @@ from numba import njit, prange
 
 from armlab.control._law import zero_law as control_law  # CONTROL_LAW
 from armlab.model.dynamics import accel
-from armlab.numerics.fastmath import fmax, sincos
+from armlab.numerics.fastmath import clip, fmax, sincos
 from armlab.numerics.rng import hash_normal, hash_uniform
 from armlab.sim.rk4 import rk4_step_exact, rk4_step_fast, rk4_step_fast_rigid
 
@@ -284,10 +284,8 @@ def _run_block(
                 s1 * c2 + c1 * s2, c1 * c2 - s1 * s2, r1, r2, W[_REF + 2, j],
                 W[_REF + 3, j], W[_REF + 4, j], W[_REF + 5, j],
             )  # fmt: skip
-            m1 = W[_TMAX, j]
-            m2 = W[_TMAX + 1, j]
-            u1 = m1 if u1 > m1 else (-m1 if u1 < -m1 else u1)
-            u2 = m2 if u2 > m2 else (-m2 if u2 < -m2 else u2)
+            u1 = clip(u1, -W[_TMAX, j], W[_TMAX, j])
+            u2 = clip(u2, -W[_TMAX + 1, j], W[_TMAX + 1, j])
             W[_OUT, j] = sw1
             W[_OUT + 1, j] = sw2
             W[_OUT + 2, j] = sv1
