@@ -14,6 +14,7 @@ from armlab.control.base import (
 from armlab.control.computed_torque import ComputedTorque
 from armlab.control.integral_smc import IntegralSMC
 from armlab.control.ndob_ct import NDOBComputedTorque
+from armlab.control.params import param, state
 from armlab.control.pd_gravity import PDGravity
 from armlab.control.pid import PID
 from armlab.control.pid_smc import PIDSlidingMode
@@ -45,5 +46,7 @@ __all__ = [
     "available",
     "controller_class",
     "make_controller",
+    "param",
     "register",
+    "state",
 ]

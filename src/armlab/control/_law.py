@@ -1,34 +1,59 @@
-"""The signature of a controller law in the compiled loop, and the open-loop law.
+"""How a law is written: one function of the context ``c``, with everything by name.
 
-Every controller module defines a numba function ``law`` with this argument order
-(written down once, used everywhere)::
+A controller's law is a plain Python function of one argument (written down once, used
+everywhere, as python-control's ``(t, x, u, params)``)::
 
-    law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
-        r1, r2, rd1, rd2, rdd1, rdd2)
-        -> (tau1, tau2, tau_sw1, tau_sw2, sv1, sv2, est1, est2)
+    def law(c):
+        for j in c.joints:
+            e = c.q_ref[j] - c.q[j]
+            c.s[j] = c.qd_ref[j] - c.qd[j] + c.p.lam[j] * e
+            c.tau[j] = ...
 
-``P`` (n_params, N) holds the controller parameters of every arm of the batch in columns,
-``X`` (n_state, N) its state (integrals, estimates, observer states, past samples), which
-the law advances in place for column ``i`` once per control period ``Tc`` (s).  ``t`` is the
-sample time (s), ``q``/``qd`` the measured joint angles (rad) and rates (rad/s) at that
-instant, ``s*``/``c*`` their sines and cosines (``s12 = sin(q1 + q2)``), ``r``/``rd``/``rdd``
-the reference angle, rate and acceleration.  The law returns the commanded torque (N m),
-the part of it it calls switching / robust (N m), its sliding variable (rad/s, NaN if it
-has none) and its estimate of the lumped disturbance (N m, NaN if it has none).
-A law sees only what a real controller has: the measurements at its sample instants and
-its own state.  It never sees the plant's parameters, its true acceleration or the true
-disturbance.
+It runs once per control period ``c.dt`` and sees only what a real controller has: the
+measurements at its sample instants, the reference, its own parameters and state, and the
+torque its actuator applied.  It never sees the plant's parameters, its true acceleration
+or the true disturbance.  armlab rewrites it into the compiled loop
+(:mod:`armlab.sim.lawgen`); the names below are all the context has.
+
+Read-only, per joint ``j`` (``for j in c.joints``; ``c.n_joints`` joints):
+
+==================  =====  ==========================================================
+``c.q[j]``          rad    measured joint angle
+``c.qd[j]``         rad/s  measured joint rate
+``c.sin_q[j]``      -      ``sin(q[j])`` (``c.cos_q[j]``: its cosine)
+``c.q_ref[j]``      rad    reference angle (``c.qd_ref[j]`` rad/s, ``c.qdd_ref[j]`` rad/s^2)
+``c.tau_applied[j]`` N m   torque the actuator applied over the last period (after the
+                           torque limit; 0 at t = 0)
+``c.p.NAME[j]``     -      a declared per-joint parameter (``c.p.NAME`` for a scalar;
+                           ``c.p.NAME == "sat"`` compares a choice by name)
+``c.nominal.g``     m/s^2  gravity of the controller's own model of the arm
+==================  =====  ==========================================================
+
+Scalars: ``c.t`` (s, the sample time), ``c.dt`` (s, the control period).
+
+Read and write: ``c.x.NAME[j]`` (or ``c.x.NAME``), a declared state, kept between samples.
+
+Write (outputs, per joint): ``c.tau[j]`` (N m, the commanded torque, required),
+``c.tau_sw[j]`` (N m, the part of it the law calls switching / robust; 0 if not written),
+``c.s[j]`` (the sliding variable; NaN if not written), ``c.d_est[j]`` (N m, an estimate of
+the lumped disturbance; NaN if not written).
+
+The controller's model of the arm (its ``nominal`` arm), vectors in and out:
+
+=================================  =========================================================
+``c.nominal.torque(a)``            ``Mhat(q) a + Chat(q, qd) qd + Ghat(q) + Fhat(qd)`` (N m)
+``c.nominal.torque(a, v)``         the same with ``Chat(q, qd) v``
+``c.nominal.gravity()``            ``Ghat(q)`` (N m)
+``c.nominal.friction()``           ``Fhat(qd)`` (N m)
+``c.nominal.solve(b)``             ``Mhat(q)^-1 b``
+``c.nominal.regressor(v, a)``      ``Y(q, qd, v, a)``, joints x ``c.thetas`` (thesis eq. 5.1)
+``c.nominal.theta[k]``             the model's base parameters (``for k in c.thetas``)
+=================================  =========================================================
+
+Inside a loop over ``c.joints`` (or ``c.thetas``), a local variable that is first assigned
+there is one value per joint: read it as ``e[j]`` or ``e[0]`` elsewhere.  A variable first
+assigned outside the loop is one number (a sum over joints, say).  Nothing in a law names
+a joint by number, so a law runs unchanged on an arm with more joints.
 """
 
 from __future__ import annotations
-
-from armlab.numerics import inline_jit
-
-NAN = float("nan")
-
-
-@inline_jit
-def zero_law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
-             r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
-    """Open loop: no torque."""
-    return 0.0, 0.0, 0.0, 0.0, NAN, NAN, NAN, NAN

@@ -1,26 +1,42 @@
 """The controller interface and the registry of controllers by name.
 
-A controller is a frozen dataclass of its parameters (units in its docstring) plus a
-compiled law (see :mod:`armlab.control._law` for the law's argument order).  To add one:
+A controller is a class with a ``name``, its declared parameters and state
+(:func:`armlab.control.param`, :func:`armlab.control.state`) and a law written by name
+(:mod:`armlab.control._law`)::
 
-1. write a module ``armlab/control/<name>.py`` with a numba ``law`` function;
-2. subclass :class:`Controller`, set ``name``, ``law``, ``state_names`` and implement
-   :meth:`Controller.param_row` (and :meth:`Controller.initial_state` if it has state);
-3. decorate the class with :func:`register`.
+    class MySMC(Controller):
+        # A sliding mode controller (Slotine & Li 1991, sec. 7.1).
+        name = "my_smc"
+        lam = param(4.0, unit="1/s", per_joint=True, low=0.0, low_open=True)
+        K = param(20.0, unit="N m", per_joint=True, low=0.0)
 
-The simulator never changes: it compiles its one loop with the new law.
+        def law(c):
+            ...
+
+The class becomes a frozen, keyword-only dataclass of its parameters (plus ``nominal``,
+the controller's own model of the arm); its parameter rows, validation and docs come from
+the declaration.  ``register`` adds it to the registry so that scenario files and the CLI
+find it by name.  The simulator never changes: it compiles its one loop with the new law.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from pathlib import Path
+from typing import Any, ClassVar, dataclass_transform
 
 import numpy as np
 
+from armlab.control.params import (
+    Layout,
+    ParamSpec,
+    StateSpec,
+    collect,
+    param,
+    param_layout,
+)
 from armlab.errors import ParameterError
 from armlab.model import TwoLinkArm
 from armlab.model.dynamics import plant_row
@@ -28,37 +44,22 @@ from armlab.model.dynamics import plant_row
 _REGISTRY: dict[str, type[Controller]] = {}
 
 
-def pair(name: str, value: Any, *, positive: bool = True, allow_zero: bool = False) -> tuple:
-    """Validate a per-joint parameter: a number (both joints) or a pair of numbers."""
-    if isinstance(value, int | float) and not isinstance(value, bool):
-        value = (value, value)
-    try:
-        v = tuple(float(x) for x in value)
-    except (TypeError, ValueError):
-        raise ParameterError(
-            f"`{name}` must be a number or a pair of numbers, got {value!r}"
-        ) from None
-    if len(v) != 2:
-        raise ParameterError(f"`{name}` must have 2 entries (joint 1, joint 2), got {value!r}")
-    for x in v:
-        if not math.isfinite(x):
-            raise ParameterError(f"`{name}` must be finite, got {value!r}")
-        if positive and (x < 0 or (x == 0 and not allow_zero)):
-            bound = ">= 0" if allow_zero else "> 0"
-            raise ParameterError(f"`{name}` entries must be {bound}, got {value!r}")
-    return v
+def nominal_rows(arm: TwoLinkArm) -> np.ndarray:
+    """The first rows of every parameter column (:data:`~armlab.control.params.
+    N_NOMINAL_ROWS`): the 9 lumped plant numbers, ``g`` and the 5 base parameters."""
+    return np.concatenate([plant_row(arm), [arm.g], np.asarray(arm.parameters(), float)])
 
 
-def scalar(name: str, value: Any, *, unit: str = "", allow_zero: bool = False) -> float:
-    """Validate a scalar parameter: a finite number > 0 (or >= 0), not a bool."""
-    bound = ">= 0" if allow_zero else "> 0"
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or value < 0 or (value == 0 and not allow_zero):
-        suffix = f" ({unit})" if unit else ""
-        raise ParameterError(f"`{name}` must be a finite number {bound}{suffix}, got {value!r}")
-    return float(value)
+@dataclass(frozen=True)
+class CompiledLaw:
+    """Which compiled law a controller runs: its class and the values of its static
+    parameters (hashable: the engine groups runs by it)."""
+
+    cls: type
+    static: tuple[tuple[str, Any], ...] = ()
 
 
+@dataclass_transform(kw_only_default=True, frozen_default=True, field_specifiers=(param,))
 @dataclass(frozen=True, kw_only=True)
 class Controller:
     """Base class of all controllers.
@@ -72,36 +73,85 @@ class Controller:
     -----
     Rules for implementers (as SciPy's ``OdeSolver`` states them):
 
-    * ``param_row()`` returns a 1-D float array; rows 0-8 are ``plant_row(self.nominal)``
-      when the law uses the nominal model (helpers in :mod:`armlab.control._nominal`).
-    * ``initial_state(q0, qd0, ref0)`` returns the state column (length
-      ``len(state_names)``), computed only from what the controller measures at t = 0.
+    * ``name`` is the registry name; the class or module docstring cites the source of the
+      law (paper and equation, or the thesis section).
+    * Parameters are class attributes made by :func:`~armlab.control.param`, states by
+      :func:`~armlab.control.state`; ``validate()`` may add checks between parameters.
+    * ``law(c)`` is a plain function of the context (:mod:`armlab.control._law`).
+    * ``initial_state(q0, qd0, ref0)`` returns the state column (use
+      :meth:`state_vector`), computed only from what the controller measures at t = 0.
     * ``boundary()`` is the boundary-layer width per joint (rad/s) used by the
       reaching-time metric, NaN for controllers without a sliding variable.
     * ``loop_rate()`` is the largest rate (1/s) of the linearised sampled loop; the
-      simulator warns when ``T * loop_rate() > 1`` (SPEC section 3).
+      simulator warns when ``T * loop_rate() > 1`` (docs/model.md, "sampling").
     """
 
     name: ClassVar[str] = ""
-    law: ClassVar[Callable]
+    params: ClassVar[dict[str, ParamSpec]] = {}
+    states: ClassVar[dict[str, StateSpec]] = {}
     state_names: ClassVar[tuple[str, ...]] = ()
+    layout: ClassVar[Layout]
     nominal: TwoLinkArm = field(default_factory=TwoLinkArm)
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        params, states = collect(cls)
+        own = cls.__dict__.get("__annotations__", {})
+        cls.__annotations__ = own
+        for name, spec in params.items():
+            if isinstance(cls.__dict__.get(name), ParamSpec):
+                own[name] = Any
+                setattr(cls, name, field(default=spec.default,
+                                         metadata={"armlab_param": spec}))  # fmt: skip
+        for name in states:
+            if isinstance(cls.__dict__.get(name), StateSpec):
+                delattr(cls, name)
+        cls.params = params
+        cls.states = states
+        n = 2  # joints of the arm the declaration is laid out for (TwoLinkArm)
+        cls.layout = param_layout(params, states, n)
+        cls.state_names = tuple(
+            f"{name}[{k}]" if s.n_rows(n) > 1 or s.kind != "scalar" else name
+            for name, s in states.items() for k in range(s.n_rows(n))
+        )  # fmt: skip
+        dataclass(frozen=True, kw_only=True)(cls)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.nominal, TwoLinkArm):
+            raise ParameterError(f"`nominal` must be a TwoLinkArm, got {self.nominal!r}")
+        for name, spec in self.params.items():
+            object.__setattr__(self, name, spec.validate(getattr(self, name), 2))
+        self.validate()
+
+    def validate(self) -> None:
+        """Checks between parameters (override; raise ParameterError naming them)."""
+
     def param_row(self) -> np.ndarray:
-        """Parameters of the law as one float64 column (see class notes)."""
-        raise NotImplementedError
+        """Parameters of the law as one float64 column: the nominal rows, then every
+        declared parameter in declaration order (:attr:`layout`)."""
+        rows = [v for name, s in self.params.items() for v in s.encode(getattr(self, name))]
+        return np.concatenate([nominal_rows(self.nominal), np.asarray(rows, dtype=float)])
+
+    def state_vector(self, **values: Any) -> np.ndarray:
+        """The state column with the named states set (the others 0)."""
+        out = np.zeros(self.layout.n_state_rows)
+        for name, v in values.items():
+            if name not in self.layout.states:
+                raise ParameterError(f"`{name}` is not a declared state of `{self.name}`; "
+                                     f"declared: {', '.join(self.states) or 'none'}")  # fmt: skip
+            r, k = self.layout.states[name]
+            out[r:r + k] = v
+        return out
 
     def initial_state(self, q0: np.ndarray, qd0: np.ndarray, ref0: np.ndarray) -> np.ndarray:
         """Initial controller state from q0 (rad), qd0 (rad/s) and ref0 (6,) at t = 0."""
-        return np.zeros(len(self.state_names))
+        return np.zeros(self.layout.n_state_rows)
 
-    def compiled_law(self) -> Callable:
-        """The numba law this instance runs (default: the class's ``law``).
-
-        A class may have several laws (e.g. one per switching function) so that each
-        compiled loop contains only the arithmetic it needs; one batch runs one law.
-        """
-        return type(self).law
+    def compiled_law(self) -> CompiledLaw:
+        """The compiled law this instance runs: one per class and value of the static
+        parameters (a static choice compiles each branch into a loop of its own)."""
+        static = tuple((n, getattr(self, n)) for n, s in self.params.items() if s.static)
+        return CompiledLaw(type(self), static)
 
     def boundary(self) -> np.ndarray:
         """Boundary-layer width per joint (rad/s); NaN when there is no sliding variable."""
@@ -119,13 +169,13 @@ class Controller:
         return (
             f"control period {period:g} s is too long for the gains of `{self.name}`: "
             f"T * rate = {period * rate:.2f} (rate {rate:.0f} 1/s); the sampled loop "
-            f"is smooth only while this stays well below 2 (SPEC section 3). "
+            f"is smooth only while this stays well below 2 (docs/model.md, sampling). "
             f"Use a control rate of at least {2.0 * rate:.0f} Hz or lower the gains."
         )
 
     def nominal_row(self) -> np.ndarray:
-        """``plant_row(self.nominal)``: rows 0-8 of :meth:`param_row`."""
-        return plant_row(self.nominal)
+        """:func:`nominal_rows` of ``self.nominal``: the first rows of :meth:`param_row`."""
+        return nominal_rows(self.nominal)
 
     def to_dict(self) -> dict[str, Any]:
         """The controller as a scenario-file table (``type`` plus its parameters)."""
@@ -143,21 +193,55 @@ class Controller:
         names = {f.name for f in dataclasses.fields(cls)} - {"nominal"}
         unknown = sorted(set(params) - names)
         if unknown:
+            import difflib
+
+            close = difflib.get_close_matches(unknown[0], sorted(names), n=1)
+            hint = f"; did you mean `{close[0]}`?" if close else ""
             raise ParameterError(
                 f"unknown parameter `{unknown[0]}` for controller `{cls.name}`; "
-                f"allowed: {', '.join(sorted(names))}"
+                f"allowed: {', '.join(sorted(names))}{hint}"
             )
         if nominal is not None:
             params["nominal"] = nominal
         return cls(**params)
 
 
-def register(cls: type[Controller]) -> type[Controller]:
-    """Class decorator adding a controller to the registry under ``cls.name``."""
-    if not cls.name:
-        raise TypeError(f"{cls.__name__} has no `name`")
-    _REGISTRY[cls.name] = cls
-    return cls
+def register(cls: type[Controller] | None = None, *, replace: bool = False) -> Any:
+    """Class decorator adding a controller to the registry under ``cls.name``.
+
+    Registering a name that exists already is an error unless ``replace=True`` (or the
+    class comes from the same file as the one registered, i.e. the file was loaded again).
+    Use as ``@register`` or ``@register(replace=True)``.
+    """
+
+    def add(klass: type[Controller]) -> type[Controller]:
+        if not (isinstance(klass, type) and issubclass(klass, Controller)):
+            raise TypeError(f"{klass!r} is not a Controller subclass")
+        if not klass.name:
+            raise TypeError(f"{klass.__name__} has no `name`")
+        if "law" not in dir(klass) or not callable(klass.law):
+            raise TypeError(f"{klass.__name__} has no `law(c)` function")
+        old = _REGISTRY.get(klass.name)
+        if old is not None and old is not klass and not replace and not _same_file(old, klass):
+            raise ParameterError(
+                f"a controller named `{klass.name}` is registered already "
+                f"({old.__module__}.{old.__qualname__}); choose another `name` or "
+                f"register with replace=True"
+            )
+        _REGISTRY[klass.name] = klass
+        return klass
+
+    return add if cls is None else add(cls)
+
+
+def _same_file(a: type, b: type) -> bool:
+    import inspect
+
+    try:
+        fa, fb = inspect.getsourcefile(a), inspect.getsourcefile(b)
+    except TypeError:
+        return False
+    return fa is not None and fb is not None and Path(fa).resolve() == Path(fb).resolve()
 
 
 def available() -> list[str]:
@@ -172,8 +256,12 @@ def controller_class(name: str) -> type[Controller]:
     try:
         return _REGISTRY[name]
     except KeyError:
+        import difflib
+
+        close = difflib.get_close_matches(str(name), sorted(_REGISTRY), n=1)
+        hint = f"; did you mean `{close[0]}`?" if close else ""
         raise ParameterError(
-            f"unknown controller `{name}`; available: {', '.join(sorted(_REGISTRY))}"
+            f"unknown controller `{name}`; available: {', '.join(sorted(_REGISTRY))}{hint}"
         ) from None
 
 

@@ -18,79 +18,53 @@ Defaults: the tuning rule (``lambda``, ``K``, ``phi`` of thesis table 6.2, ``K_s
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import numpy as np
 
 from armlab.control import tuning_rule as R
-from armlab.control._nominal import nominal_torque
-from armlab.control._regressor import solve_mass
-from armlab.control.base import Controller, pair, register
+from armlab.control.base import Controller, register
+from armlab.control.functions import sat
+from armlab.control.params import param, state
 from armlab.control.smc import max_inverse_inertia
-from armlab.numerics import inline_jit
-from armlab.numerics.fastmath import clip
-
-
-@inline_jit
-def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
-        r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
-    """ISM; ``P``: nominal (0-8), lambda (9, 10), K_s (11, 12), K (13, 14), phi (15, 16).
-    ``X``: s(0) (0, 1), z (2, 3)."""
-    ed1 = rd1 - qd1
-    ed2 = rd2 - qd2
-    sv1 = ed1 + P[9, i] * (r1 - q1)
-    sv2 = ed2 + P[10, i] * (r2 - q2)
-    n1, n2 = nominal_torque(P, i, c1, s2, c2, c12, qd1, qd2, qd1, qd2,
-                            rdd1 + P[9, i] * ed1, rdd2 + P[10, i] * ed2)  # fmt: skip
-    f1 = P[11, i] * sv1
-    f2 = P[12, i] * sv2
-    sg1 = sv1 - X[0, i] + X[2, i]
-    sg2 = sv2 - X[1, i] + X[3, i]
-    w1 = P[13, i] * clip(sg1 / P[15, i], -1.0, 1.0)
-    w2 = P[14, i] * clip(sg2 / P[16, i], -1.0, 1.0)
-    z1, z2 = solve_mass(P, i, c2, f1, f2)
-    X[2, i] += Tc * z1
-    X[3, i] += Tc * z2
-    return n1 + f1 + w1, n2 + f2 + w2, f1 + w1, f2 + w2, sg1, sg2, math.nan, math.nan
 
 
 @register
-@dataclass(frozen=True, kw_only=True)
 class IntegralSMC(Controller):
-    """Integral sliding mode control (module docstring).
-
-    Parameters
-    ----------
-    lam : (float, float)
-        Surface slope lambda (1/s); default (4, 4).
-    K_s : (float, float)
-        Nominal stiffness on s (N m s/rad); default ``K / phi = (240, 190)``.
-    K : (float, float)
-        Switching gain (N m); default (24, 19).
-    phi : (float, float)
-        Boundary-layer width of ``sigma`` (rad/s); default (0.1, 0.1).
-    """
+    """Integral sliding mode control (module docstring)."""
 
     name = "integral_smc"
-    law = law
-    state_names = ("s0_1", "s0_2", "z1", "z2")
-    lam: tuple[float, float] = R.LAMBDA
-    K_s: tuple[float, float] = R.K_S
-    K: tuple[float, float] = R.K_SWITCH
-    phi: tuple[float, float] = R.PHI
+    lam = param(R.LAMBDA, unit="1/s", per_joint=True, low=0.0, low_open=True,
+                tune=(0.5, 50.0), scale="log", doc="surface slope lambda")  # fmt: skip
+    K_s = param(R.K_S, unit="N m s/rad", per_joint=True, low=0.0, low_open=True,
+                tune=(1.0, 1e4), scale="log", doc="nominal stiffness on s")  # fmt: skip
+    K = param(R.K_SWITCH, unit="N m", per_joint=True, low=0.0, low_open=True,
+              tune=(0.1, 200.0), scale="log", doc="switching gain")  # fmt: skip
+    phi = param(R.PHI, unit="rad/s", per_joint=True, low=0.0, low_open=True,
+                tune=(0.005, 2.0), scale="log", doc="boundary-layer width of sigma")  # fmt: skip
+    s0 = state(per_joint=True, unit="rad/s", doc="s at t = 0")
+    z = state(per_joint=True, unit="rad/s", doc="integral of the nominal closed loop")
 
-    def __post_init__(self) -> None:
-        for f in ("lam", "K_s", "K", "phi"):
-            object.__setattr__(self, f, pair(f, getattr(self, f)))
-
-    def param_row(self) -> np.ndarray:
-        return np.concatenate([self.nominal_row(), self.lam, self.K_s, self.K, self.phi])
+    def law(c):
+        """``tau = tau_nom + K_s s + K sat(sigma / phi)``, ``sigma = s - s(0) + z``."""
+        for j in c.joints:
+            ed = c.qd_ref[j] - c.qd[j]
+            s = ed + c.p.lam[j] * (c.q_ref[j] - c.q[j])
+            a = c.qdd_ref[j] + c.p.lam[j] * ed
+        n = c.nominal.torque(a)
+        for j in c.joints:
+            f = c.p.K_s[j] * s[j]
+            sg = s[j] - c.x.s0[j] + c.x.z[j]
+            w = c.p.K[j] * sat(sg / c.p.phi[j])
+        zd = c.nominal.solve(f)
+        for j in c.joints:
+            c.x.z[j] += c.dt * zd[j]
+            c.tau[j] = n[j] + f[j] + w[j]
+            c.tau_sw[j] = f[j] + w[j]
+            c.s[j] = sg[j]
 
     def initial_state(self, q0, qd0, ref0) -> np.ndarray:
         """``s(0)`` from the measurement at t = 0, and ``z = 0``."""
         s0 = np.asarray(ref0[2:4]) - qd0 + np.asarray(self.lam) * (np.asarray(ref0[0:2]) - q0)
-        return np.concatenate([s0, np.zeros(2)])
+        return self.state_vector(s0=s0)
 
     def boundary(self) -> np.ndarray:
         return np.asarray(self.phi)

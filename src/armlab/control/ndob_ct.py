@@ -19,76 +19,52 @@ the default ``c = omega_e max_q lambda_max(Mhat) = 255`` N m s/rad makes it
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from armlab.control import tuning_rule as R
-from armlab.control._nominal import nominal_torque
-from armlab.control._regressor import solve_mass
-from armlab.control.base import Controller, pair, register, scalar
+from armlab.control.base import Controller, register
+from armlab.control.params import param, state
 from armlab.control.smc import max_inverse_inertia
-from armlab.numerics import inline_jit
-
-
-@inline_jit
-def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
-        r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
-    """NDOB + CT; ``P``: nominal (0-8), lambda (9, 10), K_s (11, 12), c (13).
-    ``X``: z (0, 1) in N m."""
-    c = P[13, i]
-    ed1 = rd1 - qd1
-    ed2 = rd2 - qd2
-    sv1 = ed1 + P[9, i] * (r1 - q1)
-    sv2 = ed2 + P[10, i] * (r2 - q2)
-    n1, n2 = nominal_torque(P, i, c1, s2, c2, c12, qd1, qd2, qd1, qd2,
-                            rdd1 + P[9, i] * ed1, rdd2 + P[10, i] * ed2)  # fmt: skip
-    h1, h2 = nominal_torque(P, i, c1, s2, c2, c12, qd1, qd2, qd1, qd2, 0.0, 0.0)
-    d1 = X[0, i] + c * qd1
-    d2 = X[1, i] + c * qd2
-    w1 = P[11, i] * sv1 - d1
-    w2 = P[12, i] * sv2 - d2
-    t1 = n1 + w1
-    t2 = n2 + w2
-    z1, z2 = solve_mass(P, i, c2, h1 - t1 - d1, h2 - t2 - d2)
-    X[0, i] += Tc * c * z1
-    X[1, i] += Tc * c * z2
-    return t1, t2, w1, w2, sv1, sv2, d1, d2
 
 
 @register
-@dataclass(frozen=True, kw_only=True)
 class NDOBComputedTorque(Controller):
-    """Computed torque with Chen's nonlinear disturbance observer (module docstring).
-
-    Parameters
-    ----------
-    lam : (float, float)
-        Slope of ``s`` (1/s); default (4, 4).
-    K_s : (float, float)
-        Stiffness on ``s`` (N m s/rad); default (240, 190).
-    c : float
-        Observer gain (N m s/rad; ``L = c Mhat^-1`` in 1/s), > 0; default 255.
-    """
+    """Computed torque with Chen's nonlinear disturbance observer (module docstring)."""
 
     name = "ndob_ct"
-    law = law
-    state_names = ("z1", "z2")
-    lam: tuple[float, float] = R.LAMBDA
-    K_s: tuple[float, float] = R.K_S
-    c: float = R.NDOB_C
+    lam = param(R.LAMBDA, unit="1/s", per_joint=True, low=0.0, low_open=True,
+                tune=(0.5, 50.0), scale="log", doc="slope of s")  # fmt: skip
+    K_s = param(R.K_S, unit="N m s/rad", per_joint=True, low=0.0, low_open=True,
+                tune=(1.0, 1e4), scale="log", doc="stiffness on s")  # fmt: skip
+    c = param(R.NDOB_C, unit="N m s/rad", low=0.0, low_open=True, tune=(1.0, 1e4), scale="log",
+              doc="observer gain (L = c Mhat^-1 in 1/s)")  # fmt: skip
+    z = state(per_joint=True, unit="N m", doc="observer state")
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "lam", pair("lam", self.lam))
-        object.__setattr__(self, "K_s", pair("K_s", self.K_s))
-        object.__setattr__(self, "c", scalar("c", self.c, unit="1/s"))
-
-    def param_row(self) -> np.ndarray:
-        return np.concatenate([self.nominal_row(), self.lam, self.K_s, [self.c]])
+    def law(c):
+        """``d_hat = z + c qd``, ``zdot = c Mhat^-1 (h - tau - d_hat)`` (module docstring)."""
+        gain = c.p.c
+        for j in c.joints:
+            ed = c.qd_ref[j] - c.qd[j]
+            s = ed + c.p.lam[j] * (c.q_ref[j] - c.q[j])
+            a = c.qdd_ref[j] + c.p.lam[j] * ed
+        n = c.nominal.torque(a)
+        h = c.nominal.torque(0.0)
+        for j in c.joints:
+            d = c.x.z[j] + gain * c.qd[j]
+            w = c.p.K_s[j] * s[j] - d
+            tau = n[j] + w
+            r = h[j] - tau - d
+        zd = c.nominal.solve(r)
+        for j in c.joints:
+            c.x.z[j] += c.dt * gain * zd[j]
+            c.tau[j] = tau[j]
+            c.tau_sw[j] = w[j]
+            c.s[j] = s[j]
+            c.d_est[j] = d[j]
 
     def initial_state(self, q0, qd0, ref0) -> np.ndarray:
         """``z(0) = -c qd(0)``: the estimate starts at 0."""
-        return -self.c * np.array([qd0[0], qd0[1]], dtype=float)
+        return self.state_vector(z=-self.c * np.asarray(qd0, dtype=float))
 
     def loop_rate(self) -> float | None:
         """``max over q of lambda_max(Mhat^-1 max(K_s, c))`` (1/s): observer or feedback."""

@@ -23,99 +23,71 @@ rule; ``gamma = 0.5``, ``sigma = 0.05`` 1/s, ``eps = 0.5`` (units of ``|Y^T s|``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from armlab.control import tuning_rule as R
-from armlab.control._regressor import sliding_regressor
-from armlab.control.base import Controller, pair, register
+from armlab.control.base import Controller, register
+from armlab.control.params import param, state
 from armlab.control.smc import max_inverse_inertia
-from armlab.errors import ParameterError
-from armlab.model.dynamics import sgn
-from armlab.numerics import inline_jit
 from armlab.numerics.fastmath import fmax
 
 
-@inline_jit
-def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
-        r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
-    """Robust bound; ``P``: nominal (0-8), lambda (9, 10), K (11, 12), phi0 (13-17), g (18),
-    gamma (19), sigma (20), eps (21).  ``X``: rho_hat (0)."""
-    sv1, sv2, y11, y12, y13, y14, y15, y21, y22, y23, y24, y25 = sliding_regressor(
-        P, i, q1, q2, qd1, qd2, c1, s2, c2, c12, r1, r2, rd1, rd2, rdd1, rdd2
-    )
-    w1 = y11 * sv1 + y21 * sv2
-    w2 = y12 * sv1 + y22 * sv2
-    w3 = y13 * sv1 + y23 * sv2
-    w4 = y14 * sv1 + y24 * sv2
-    w5 = y15 * sv1 + y25 * sv2
-    nw = math.sqrt(w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4 + w5 * w5)
-    rho = X[0, i]
-    k = rho / fmax(nw, P[21, i])
-    p1, p2, p3, p4, p5 = k * w1, k * w2, k * w3, k * w4, k * w5
-    b1, b2, b3, b4, b5 = P[13, i], P[14, i], P[15, i], P[16, i], P[17, i]
-    n1 = y11 * b1 + y12 * b2 + y13 * b3 + y14 * b4 + y15 * b5
-    n2 = y21 * b1 + y22 * b2 + y23 * b3 + y24 * b4 + y25 * b5
-    n1 += P[5, i] * qd1 + P[7, i] * sgn(qd1)
-    n2 += P[6, i] * qd2 + P[8, i] * sgn(qd2)
-    u1 = y11 * p1 + y12 * p2 + y13 * p3 + y14 * p4 + y15 * p5 + P[11, i] * sv1
-    u2 = y21 * p1 + y22 * p2 + y23 * p3 + y24 * p4 + y25 * p5 + P[12, i] * sv2
-    X[0, i] += Tc * P[19, i] * (nw - P[20, i] * rho)
-    return n1 + u1, n2 + u2, u1, u2, sv1, sv2, math.nan, math.nan
-
-
 @register
-@dataclass(frozen=True, kw_only=True)
 class RobustBound(Controller):
-    """Robust control with an adaptive parametric bound (module docstring).
-
-    Parameters
-    ----------
-    lam : (float, float)
-        Surface slope Lambda (1/s); default (4, 4).
-    K : (float, float)
-        Gain on s (N m s/rad); default ``K_s = (240, 190)``.
-    gamma : float
-        Adaptation gain of ``rho_hat`` (units of ``phi`` per unit of ``|Y^T s|`` s), >= 0
-        (0: fixed bound ``rho0``).
-    sigma : float
-        Leakage (1/s), >= 0.
-    eps : float
-        Boundary layer of ``p`` (units of ``|Y^T s|``), > 0.
-    rho0 : float
-        Initial bound ``rho_hat(0)`` (units of ``phi``), >= 0.
-    """
+    """Robust control with an adaptive parametric bound (module docstring)."""
 
     name = "robust_bound"
-    law = law
-    state_names = ("rho_hat",)
-    lam: tuple[float, float] = R.LAMBDA
-    K: tuple[float, float] = R.K_S
-    gamma: float = 0.5
-    sigma: float = 0.05
-    eps: float = 0.5
-    rho0: float = 0.0
+    lam = param(R.LAMBDA, unit="1/s", per_joint=True, low=0.0, low_open=True,
+                tune=(0.5, 50.0), scale="log", doc="surface slope Lambda")  # fmt: skip
+    K = param(R.K_S, unit="N m s/rad", per_joint=True, low=0.0, low_open=True,
+              tune=(1.0, 1e4), scale="log", doc="gain on s")  # fmt: skip
+    gamma = param(0.5, low=0.0, tune=(0.0, 10.0),
+                  doc="adaptation gain of rho_hat (0: fixed bound rho0)")  # fmt: skip
+    sigma = param(0.05, unit="1/s", low=0.0, tune=(0.0, 1.0), doc="leakage")
+    eps = param(0.5, low=0.0, low_open=True, tune=(0.01, 10.0), scale="log",
+                doc="boundary layer of p (units of |Y^T s|)")  # fmt: skip
+    rho0 = param(0.0, low=0.0, doc="initial bound rho_hat(0) (units of phi)")
+    rho_hat = state(doc="estimated bound of the parameter error")
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "lam", pair("lam", self.lam))
-        object.__setattr__(self, "K", pair("K", self.K))
-        for f, zero_ok in (("gamma", True), ("sigma", True), ("eps", False), ("rho0", True)):
-            v = getattr(self, f)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise ParameterError(f"`{f}` must be a finite number, got {v!r}")
-            if v < 0 or (v == 0 and not zero_ok):
-                raise ParameterError(f"`{f}` must be {'>=' if zero_ok else '>'} 0, got {v!r}")
-            object.__setattr__(self, f, float(v))
-
-    def param_row(self) -> np.ndarray:
-        return np.concatenate([
-            self.nominal_row(), self.lam, self.K, self.nominal.parameters(),
-            [self.nominal.g, self.gamma, self.sigma, self.eps],
-        ])  # fmt: skip
+    def law(c):
+        """``tau = Y (theta0 + p) + Fhat + K s``, ``p = rho_hat w / max(|w|, eps)``,
+        ``w = Y^T s`` (thesis eqs. 5.4-5.6)."""
+        for j in c.joints:
+            e = c.q_ref[j] - c.q[j]
+            ed = c.qd_ref[j] - c.qd[j]
+            v = c.qd_ref[j] + c.p.lam[j] * e
+            a = c.qdd_ref[j] + c.p.lam[j] * ed
+            s = ed + c.p.lam[j] * e
+        Y = c.nominal.regressor(v, a)
+        for m in c.thetas:
+            w = -0.0  # the exact identity of +: sums below are as written by hand
+            for j in c.joints:
+                w += Y[j, m] * s[j]
+        nw2 = -0.0
+        for m in c.thetas:
+            nw2 += w[m] * w[m]
+        nw = math.sqrt(nw2)
+        rho = c.x.rho_hat
+        k = rho / fmax(nw, c.p.eps)
+        for m in c.thetas:
+            p = k * w[m]
+        f = c.nominal.friction()
+        for j in c.joints:
+            n = -0.0
+            u = -0.0
+            for m in c.thetas:
+                n += Y[j, m] * c.nominal.theta[m]
+                u += Y[j, m] * p[m]
+            n = n + f[j]
+            u = u + c.p.K[j] * s[j]
+            c.tau[j] = n + u
+            c.tau_sw[j] = u
+            c.s[j] = s[j]
+        c.x.rho_hat += c.dt * c.p.gamma * (nw - c.p.sigma * rho)
 
     def initial_state(self, q0, qd0, ref0) -> np.ndarray:
-        return np.array([self.rho0])
+        return self.state_vector(rho_hat=self.rho0)
 
     def loop_rate(self) -> float | None:
         """``lambda_max(Mhat^-1 K)`` (1/s), the linear part."""

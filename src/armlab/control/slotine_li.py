@@ -20,90 +20,61 @@ time constants of a few seconds on a sum-of-sines reference of ~1 rad/s^2 (tests
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import numpy as np
 
 from armlab.control import tuning_rule as R
-from armlab.control._regressor import N_PHI, sliding_regressor
-from armlab.control.base import Controller, pair, register
+from armlab.control.base import Controller, register
+from armlab.control.params import param, state
 from armlab.control.smc import max_inverse_inertia
-from armlab.errors import ParameterError
-from armlab.model.dynamics import sgn
-from armlab.numerics import inline_jit
-
-
-@inline_jit
-def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
-        r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
-    """Slotine-Li; ``P``: nominal (0-8), lambda (9, 10), K_D (11, 12), Gamma (13-17),
-    g (18).  ``X``: phi_hat (0-4)."""
-    sv1, sv2, y11, y12, y13, y14, y15, y21, y22, y23, y24, y25 = sliding_regressor(
-        P, i, q1, q2, qd1, qd2, c1, s2, c2, c12, r1, r2, rd1, rd2, rdd1, rdd2
-    )
-    p1, p2, p3, p4, p5 = X[0, i], X[1, i], X[2, i], X[3, i], X[4, i]
-    f1 = P[5, i] * qd1 + P[7, i] * sgn(qd1)
-    f2 = P[6, i] * qd2 + P[8, i] * sgn(qd2)
-    k1 = P[11, i] * sv1
-    k2 = P[12, i] * sv2
-    t1 = y11 * p1 + y12 * p2 + y13 * p3 + y14 * p4 + y15 * p5 + f1 + k1
-    t2 = y21 * p1 + y22 * p2 + y23 * p3 + y24 * p4 + y25 * p5 + f2 + k2
-    X[0, i] += Tc * P[13, i] * (y11 * sv1 + y21 * sv2)
-    X[1, i] += Tc * P[14, i] * (y12 * sv1 + y22 * sv2)
-    X[2, i] += Tc * P[15, i] * (y13 * sv1 + y23 * sv2)
-    X[3, i] += Tc * P[16, i] * (y14 * sv1 + y24 * sv2)
-    X[4, i] += Tc * P[17, i] * (y15 * sv1 + y25 * sv2)
-    return t1, t2, k1, k2, sv1, sv2, math.nan, math.nan
 
 
 @register
-@dataclass(frozen=True, kw_only=True)
 class SlotineLi(Controller):
-    """Slotine-Li adaptive controller (module docstring).
-
-    Parameters
-    ----------
-    lam : (float, float)
-        Surface slope (1/s); default (4, 4).
-    K_D : (float, float)
-        Gain on s (N m s/rad); default ``K_s = (240, 190)``.
-    Gamma : 5 floats
-        Diagonal adaptation gains for ``(a1, a2, a3, p4, p5)`` (unit: parameter unit^2 /
-        (N m rad s^-1 s)); default ``(40, 40, 40, 4, 4)`` (the gravity columns of ``Y``
-        are ~10x larger, so their gains are 10x smaller).
-    """
+    """Slotine-Li adaptive controller (module docstring)."""
 
     name = "slotine_li"
-    law = law
-    state_names = ("a1_hat", "a2_hat", "a3_hat", "p4_hat", "p5_hat")
-    lam: tuple[float, float] = R.LAMBDA
-    K_D: tuple[float, float] = R.K_S
-    Gamma: tuple[float, ...] = (40.0, 40.0, 40.0, 4.0, 4.0)
+    lam = param(R.LAMBDA, unit="1/s", per_joint=True, low=0.0, low_open=True,
+                tune=(0.5, 50.0), scale="log", doc="surface slope")  # fmt: skip
+    K_D = param(R.K_S, unit="N m s/rad", per_joint=True, low=0.0, low_open=True,
+                tune=(1.0, 1e4), scale="log", doc="gain on s")  # fmt: skip
+    Gamma = param((40.0, 40.0, 40.0, 4.0, 4.0), length=5, low=0.0,
+                  unit="parameter unit^2 / (N m rad s^-1 s)",
+                  doc="diagonal adaptation gains of (a1, a2, a3, p4, p5); the gravity "
+                      "columns of Y are ~10x larger, so their gains are 10x smaller")  # fmt: skip
+    theta = state(length=5, doc="estimates of the base parameters (a1, a2, a3, p4, p5)")
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "lam", pair("lam", self.lam))
-        object.__setattr__(self, "K_D", pair("K_D", self.K_D))
-        try:
-            g = tuple(float(x) for x in self.Gamma)
-        except (TypeError, ValueError):
-            raise ParameterError(f"`Gamma` must be 5 numbers, got {self.Gamma!r}") from None
-        if len(g) != N_PHI or not all(math.isfinite(x) and x >= 0 for x in g):
-            raise ParameterError(f"`Gamma` must be 5 finite numbers >= 0, got {self.Gamma!r}")
-        object.__setattr__(self, "Gamma", g)
-
-    def param_row(self) -> np.ndarray:
-        return np.concatenate(
-            [self.nominal_row(), self.lam, self.K_D, self.Gamma, [self.nominal.g]]
-        )
+    def law(c):
+        """``tau = Y(q, qd, qd_r, qdd_r) theta_hat + Fhat + K_D s``,
+        ``theta_hat_dot = Gamma Y^T s`` (module docstring)."""
+        for j in c.joints:
+            e = c.q_ref[j] - c.q[j]
+            ed = c.qd_ref[j] - c.qd[j]
+            v = c.qd_ref[j] + c.p.lam[j] * e
+            a = c.qdd_ref[j] + c.p.lam[j] * ed
+            s = ed + c.p.lam[j] * e
+        Y = c.nominal.regressor(v, a)
+        f = c.nominal.friction()
+        for j in c.joints:
+            k = c.p.K_D[j] * s[j]
+            y_theta = -0.0  # the exact identity of +: the sum below is Y theta as written
+            for m in c.thetas:
+                y_theta += Y[j, m] * c.x.theta[m]
+            c.tau[j] = y_theta + f[j] + k
+            c.tau_sw[j] = k
+            c.s[j] = s[j]
+        for m in c.thetas:
+            ys = -0.0
+            for j in c.joints:
+                ys += Y[j, m] * s[j]
+            c.x.theta[m] += c.dt * c.p.Gamma[m] * ys
 
     def initial_state(self, q0, qd0, ref0) -> np.ndarray:
-        """The nominal arm's parameters ``phi_hat(0) = nominal.parameters()``."""
-        return np.asarray(self.nominal.parameters(), dtype=float).copy()
+        """The nominal arm's parameters ``theta_hat(0) = nominal.parameters()``."""
+        return self.state_vector(theta=self.nominal.parameters())
 
     @staticmethod
     def estimates(state: np.ndarray) -> np.ndarray:
-        """``phi_hat`` from a controller state of shape (5,) or (5, N) -> (5,) / (N, 5)."""
+        """``theta_hat`` from a controller state of shape (5,) or (5, N) -> (5,) / (N, 5)."""
         s = np.asarray(state, dtype=float)
         return s.copy() if s.ndim == 1 else s.T.copy()
 

@@ -18,73 +18,43 @@ effective joint inertia, ``k1 = 1.5 sqrt(L J)``, ``k2 = 1.1 L``; ``K_s = K/phi``
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import numpy as np
-
 from armlab.control import tuning_rule as R
-from armlab.control._nominal import nominal_torque
-from armlab.control._regressor import sig
-from armlab.control.base import Controller, pair, register
+from armlab.control.base import Controller, register
+from armlab.control.functions import sig, sign
+from armlab.control.params import param, state
 from armlab.control.smc import max_inverse_inertia
-from armlab.model.dynamics import sgn
-from armlab.numerics import inline_jit
-
-
-@inline_jit
-def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
-        r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
-    """STA; ``P``: nominal (0-8), lambda (9, 10), K_s (11, 12), k1 (13, 14), k2 (15, 16).
-    ``X``: v (0, 1) in N m."""
-    ed1 = rd1 - qd1
-    ed2 = rd2 - qd2
-    sv1 = ed1 + P[9, i] * (r1 - q1)
-    sv2 = ed2 + P[10, i] * (r2 - q2)
-    n1, n2 = nominal_torque(P, i, c1, s2, c2, c12, qd1, qd2, qd1, qd2,
-                            rdd1 + P[9, i] * ed1, rdd2 + P[10, i] * ed2)  # fmt: skip
-    w1 = P[11, i] * sv1 + P[13, i] * sig(sv1, 0.5) + X[0, i]
-    w2 = P[12, i] * sv2 + P[14, i] * sig(sv2, 0.5) + X[1, i]
-    v1 = X[0, i]
-    v2 = X[1, i]
-    X[0, i] += Tc * P[15, i] * sgn(sv1)
-    X[1, i] += Tc * P[16, i] * sgn(sv2)
-    return n1 + w1, n2 + w2, w1, w2, sv1, sv2, -v1, -v2
 
 
 @register
-@dataclass(frozen=True, kw_only=True)
 class SuperTwisting(Controller):
-    """Super-twisting SMC with a linear term (module docstring).
-
-    Parameters
-    ----------
-    lam : (float, float)
-        Surface slope (1/s); default (4, 4).
-    K_s : (float, float)
-        Linear gain on s (N m s/rad); default ``K/phi = (240, 190)``; 0 gives Levant's
-        pure algorithm.
-    k1 : (float, float)
-        Gain of ``|s|^(1/2) sign(s)`` (N m (rad/s)^-1/2); default ``1.5 sqrt(L J)``
-        ``= (7.9, 2.9)``.
-    k2 : (float, float)
-        Gain of the integral of ``sign(s)`` (N m/s); default ``1.1 L = (44, 44)``.
-    """
+    """Super-twisting SMC with a linear term (module docstring)."""
 
     name = "super_twisting"
-    law = law
-    state_names = ("v1", "v2")
-    lam: tuple[float, float] = R.LAMBDA
-    K_s: tuple[float, float] = R.K_S
-    k1: tuple[float, float] = R.ST_K1
-    k2: tuple[float, float] = R.ST_K2
+    lam = param(R.LAMBDA, unit="1/s", per_joint=True, low=0.0, low_open=True,
+                tune=(0.5, 50.0), scale="log", doc="surface slope")  # fmt: skip
+    K_s = param(R.K_S, unit="N m s/rad", per_joint=True, low=0.0, tune=(0.0, 1e3),
+                doc="linear gain on s; 0 gives Levant's pure algorithm")  # fmt: skip
+    k1 = param(R.ST_K1, unit="N m (rad/s)^-1/2", per_joint=True, low=0.0, tune=(0.1, 100.0),
+               scale="log", doc="gain of |s|^(1/2) sign(s); default 1.5 sqrt(L J)")  # fmt: skip
+    k2 = param(R.ST_K2, unit="N m/s", per_joint=True, low=0.0, tune=(1.0, 1e3),
+               scale="log", doc="gain of the integral of sign(s); default 1.1 L")  # fmt: skip
+    v = state(per_joint=True, unit="N m", doc="integral term k2 int sign(s)")
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "lam", pair("lam", self.lam))
-        for f in ("K_s", "k1", "k2"):
-            object.__setattr__(self, f, pair(f, getattr(self, f), allow_zero=True))
-
-    def param_row(self) -> np.ndarray:
-        return np.concatenate([self.nominal_row(), self.lam, self.K_s, self.k1, self.k2])
+    def law(c):
+        """``tau = tau_nom + K_s s + k1 sig(s)^(1/2) + v``, ``vdot = k2 sign(s)``."""
+        for j in c.joints:
+            ed = c.qd_ref[j] - c.qd[j]
+            s = ed + c.p.lam[j] * (c.q_ref[j] - c.q[j])
+            a = c.qdd_ref[j] + c.p.lam[j] * ed
+        n = c.nominal.torque(a)
+        for j in c.joints:
+            v = c.x.v[j]
+            w = c.p.K_s[j] * s[j] + c.p.k1[j] * sig(s[j], 0.5) + v
+            c.x.v[j] += c.dt * c.p.k2[j] * sign(s[j])
+            c.tau[j] = n[j] + w
+            c.tau_sw[j] = w
+            c.s[j] = s[j]
+            c.d_est[j] = -v
 
     def loop_rate(self) -> float | None:
         """``lambda_max(Mhat^-1 K_s)`` (the linear part; the rest is O(sqrt|s|))."""

@@ -22,92 +22,61 @@ equals lambda at ``|e| = 1`` rad and is faster below), ``K`` of thesis table 6.2
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import numpy as np
 
 from armlab.control import tuning_rule as R
-from armlab.control._nominal import nominal_torque
-from armlab.control._regressor import sig, sig_lin
-from armlab.control.base import Controller, pair, register
+from armlab.control.base import Controller, register
+from armlab.control.functions import sat, sig, sig_lin
+from armlab.control.params import param
 from armlab.control.smc import max_inverse_inertia
 from armlab.errors import ParameterError
-from armlab.numerics import inline_jit
-from armlab.numerics.fastmath import clip
-
-
-@inline_jit
-def law(P, X, i, t, Tc, q1, q2, qd1, qd2, s1, c1, s2, c2, s12, c12,
-        r1, r2, rd1, rd2, rdd1, rdd2):  # fmt: skip
-    """NTSM; ``P``: nominal (0-8), beta (9, 10), K (11, 12), phi (13, 14), gamma (15),
-    delta (16)."""
-    g = P[15, i]
-    ed1 = rd1 - qd1
-    ed2 = rd2 - qd2
-    sv1 = (r1 - q1) + sig(ed1, g) / P[9, i]
-    sv2 = (r2 - q2) + sig(ed2, g) / P[10, i]
-    a1 = rdd1 + P[9, i] / g * sig_lin(ed1, 2.0 - g, P[16, i])
-    a2 = rdd2 + P[10, i] / g * sig_lin(ed2, 2.0 - g, P[16, i])
-    n1, n2 = nominal_torque(P, i, c1, s2, c2, c12, qd1, qd2, qd1, qd2, a1, a2)
-    w1 = P[11, i] * clip(sv1 / P[13, i], -1.0, 1.0)
-    w2 = P[12, i] * clip(sv2 / P[14, i], -1.0, 1.0)
-    return n1 + w1, n2 + w2, w1, w2, sv1, sv2, math.nan, math.nan
 
 
 @register
-@dataclass(frozen=True, kw_only=True)
 class TerminalSMC(Controller):
-    """Nonsingular terminal SMC (module docstring).
-
-    Parameters
-    ----------
-    beta : (float, float)
-        Surface gain (rad/s)^gamma / rad; default ``4^(5/3) = 10.08``.
-    p, q : int
-        Odd integers with ``1 < p/q < 2``; default 5, 3.
-    K : (float, float)
-        Switching gain (N m); default (24, 19).
-    phi : (float, float)
-        Boundary-layer width of ``s`` (rad); default (0.025, 0.025).
-    delta : float
-        Rate band (rad/s) inside which ``sig(edot)^(2-gamma)`` is replaced by its chord
-        ``edot delta^(1-gamma)``, > 0; default 1e-3 (slope cap ``(beta/gamma)
-        delta^(1-gamma) = 605`` 1/s, well inside a 10 kHz loop).
-    """
+    """Nonsingular terminal SMC (module docstring)."""
 
     name = "terminal_smc"
-    law = law
-    beta: tuple[float, float] = (R.LAMBDA[0] ** (5 / 3), R.LAMBDA[1] ** (5 / 3))
-    p: int = 5
-    q: int = 3
-    K: tuple[float, float] = R.K_SWITCH
-    phi: tuple[float, float] = (R.PHI[0] / R.LAMBDA[0], R.PHI[1] / R.LAMBDA[1])
-    delta: float = 1e-3
+    beta = param((R.LAMBDA[0] ** (5 / 3), R.LAMBDA[1] ** (5 / 3)), unit="(rad/s)^gamma / rad",
+                 per_joint=True, low=0.0, low_open=True, tune=(0.5, 200.0), scale="log",
+                 doc="surface gain; default 4^(5/3) = 10.08")  # fmt: skip
+    p = param(5, integer=True, low=1, doc="odd integer, 1 < p/q < 2")
+    q = param(3, integer=True, low=1, doc="odd integer, 1 < p/q < 2")
+    K = param(R.K_SWITCH, unit="N m", per_joint=True, low=0.0, low_open=True,
+              tune=(1.0, 200.0), scale="log", doc="switching gain")  # fmt: skip
+    phi = param((R.PHI[0] / R.LAMBDA[0], R.PHI[1] / R.LAMBDA[1]), unit="rad", per_joint=True,
+                low=0.0, low_open=True, tune=(1e-3, 0.5), scale="log",
+                doc="boundary-layer width of s")  # fmt: skip
+    delta = param(1e-3, unit="rad/s", low=0.0, low_open=True, tune=(1e-5, 0.1), scale="log",
+                  doc="rate band inside which sig(edot)^(2-gamma) is its chord")
 
-    def __post_init__(self) -> None:
-        for f in ("beta", "K", "phi"):
-            object.__setattr__(self, f, pair(f, getattr(self, f)))
+    def validate(self) -> None:
         for f in ("p", "q"):
-            v = getattr(self, f)
-            if isinstance(v, bool) or not isinstance(v, int) or v <= 0 or v % 2 == 0:
-                raise ParameterError(f"`{f}` must be an odd positive integer, got {v!r}")
+            if getattr(self, f) % 2 == 0:
+                raise ParameterError(f"`{f}` must be an odd positive integer, got "
+                                     f"{getattr(self, f)!r}")  # fmt: skip
         if not 1 < self.p / self.q < 2:
             raise ParameterError(f"`p/q` must lie in (1, 2), got {self.p}/{self.q}")
-        d = self.delta
-        if isinstance(d, bool) or not isinstance(d, int | float) or not 0 < d < math.inf:
-            raise ParameterError(f"`delta` must be a finite number > 0 (rad/s), got {d!r}")
-        object.__setattr__(self, "delta", float(d))
+
+    def law(c):
+        """``s = e + sig(edot)^gamma / beta``,
+        ``tau = Mhat (qdd_ref + (beta/gamma) sig(edot)^(2-gamma)) + Chat qd + Ghat + K sat``."""
+        g = c.p.p / c.p.q
+        for j in c.joints:
+            ed = c.qd_ref[j] - c.qd[j]
+            s = (c.q_ref[j] - c.q[j]) + sig(ed, g) / c.p.beta[j]
+            a = c.qdd_ref[j] + c.p.beta[j] / g * sig_lin(ed, 2.0 - g, c.p.delta)
+        n = c.nominal.torque(a)
+        for j in c.joints:
+            w = c.p.K[j] * sat(s[j] / c.p.phi[j])
+            c.tau[j] = n[j] + w
+            c.tau_sw[j] = w
+            c.s[j] = s[j]
 
     @property
     def gamma(self) -> float:
         """``p / q``."""
         return self.p / self.q
-
-    def param_row(self) -> np.ndarray:
-        return np.concatenate(
-            [self.nominal_row(), self.beta, self.K, self.phi, [self.gamma, self.delta]]
-        )
 
     def boundary(self) -> np.ndarray:
         return np.asarray(self.phi)

@@ -22,7 +22,7 @@ from armlab.errors import ParameterError, SamplingWarning, SimulationError
 from armlab.model import TwoLinkArm
 from armlab.model.dynamics import plant_rows
 from armlab.sim import loop as L
-from armlab.sim.kernels import loop_module
+from armlab.sim.kernels import kernel as _kernel
 from armlab.sim.result import SimulationResult
 from armlab.trajectory.reference import Reference
 
@@ -413,7 +413,7 @@ def _simulate_group(
     fail = np.full((5, n), np.nan)
     limits = np.array([config.q_limit, config.qd_limit])
 
-    kernel = loop_module(law).run_batch
+    kernel = _kernel(law, n)
     t_loop = time.perf_counter()
     import numba
 

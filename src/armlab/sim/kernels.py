@@ -1,14 +1,25 @@
-"""One compiled loop per controller law, cached on disk.
+"""Compiled laws and loops, cached on disk and keyed on every source they use.
 
-numba can only cache functions defined at the top level of a real file, and it inlines a
-law into the loop only when the law is a compile-time global of the loop's module.  So for
-each law this module writes a copy of :mod:`armlab.sim.loop` whose ``CONTROL_LAW`` import
-line names that law, into ``$ARMLAB_CACHE_DIR`` (default ``~/.cache/armlab/kernels``), and
-imports it.  The file name carries a hash of the loop source and of every module a law
-can inline (``armlab.control``, ``armlab.numerics``, ``armlab.model.dynamics``,
-``armlab.sim.rk4``): numba's own cache checks only the file of the cached function, so
-without this a change to an inlined helper would reuse stale machine code.  A second
-process finds the file and numba's cache beside it and does not compile again.
+For a controller class (and each value of its static parameters) this module writes two
+files into ``$ARMLAB_CACHE_DIR`` (default ``~/.cache/armlab``, folder ``kernels``):
+
+* ``law_<class>_<digest>.py``: the law rewritten by :mod:`armlab.sim.lawgen`, as an
+  inlinable numba function ``law`` and a stand-alone compiled ``law_fn``;
+* ``loop_<class>_<digest>.py``: a copy of :mod:`armlab.sim.loop` whose ``CONTROL_LAW`` line
+  imports that ``law``, so that numba inlines the law into the loop and vectorises both.
+
+Beside them sits one *generic* loop, ``loop_generic_<digest>.py``, compiled once for all
+laws: it calls the law through a first-class function argument (``law_fn``) instead of
+inlining it.  A new law then costs only its own compilation (well under a second) instead
+of the whole inlined loop (15-20 s); the generic loop runs the same arithmetic in the same
+order, so its results equal the inlined loop's.  Which loop runs is :func:`kernel`'s choice
+(``ARMLAB_INLINE``: ``auto``, ``always``, ``never``).
+
+The digest of a law covers the rewritten source and, recursively, the source of every
+numba function it calls and the value of every number it reads from its module; the digest
+of a loop covers the loop's own sources.  A changed helper in another file therefore gives
+a new file name (numba's own cache checks only the file of the cached function), and a
+change in one law's file never recompiles another law.
 """
 
 from __future__ import annotations
@@ -19,77 +30,296 @@ import inspect
 import os
 import sys
 import tempfile
+import time
+import types as pytypes
 from collections.abc import Callable
 from pathlib import Path
-from types import ModuleType
+from typing import Any
 
 from armlab.sim import loop as _loop
 
-_MARK = "from armlab.control._law import zero_law as control_law  # CONTROL_LAW"
-_loaded: dict[tuple[str, str], ModuleType] = {}
+_MARK = "control_law = _open_loop  # CONTROL_LAW"
+_GENERIC_MARK = "GENERIC = False  # GENERIC"
+_laws: dict[Any, pytypes.ModuleType] = {}
+_loops: dict[Any, pytypes.ModuleType] = {}
+_generic: pytypes.ModuleType | None = None
+#: Arms up to which ``ARMLAB_INLINE=auto`` runs the generic loop when the inlined loop of
+#: the law is not compiled yet in this process or on disk.
+GENERIC_MAX_ARMS = 64
+#: Seconds after which a compilation is announced (once per law) on standard error.
+ANNOUNCE_AFTER = 1.5
 
 
 def cache_dir() -> Path:
-    """Folder for generated loop modules (``$ARMLAB_CACHE_DIR`` or ``~/.cache/armlab``)."""
+    """Folder for generated modules (``$ARMLAB_CACHE_DIR/kernels`` or
+    ``~/.cache/armlab/kernels``)."""
     root = os.environ.get("ARMLAB_CACHE_DIR")
     base = Path(root) if root else Path.home() / ".cache" / "armlab"
     return base / "kernels"
 
 
-def _source_of(module_name: str) -> str:
-    return inspect.getsource(sys.modules[module_name])
+# ---- digests ------------------------------------------------------------------------
+def _digest_value(name: str, value: Any, seen: set[int], h: Any) -> None:
+    """Add what compiled code depends on in ``value`` (a global of a law) to ``h``."""
+    from numba.core.registry import CPUDispatcher
+
+    h.update(name.encode())
+    if isinstance(value, pytypes.ModuleType):
+        h.update(b"module:" + value.__name__.encode())
+    elif isinstance(value, CPUDispatcher):
+        _digest_function(value.py_func, seen, h)
+    elif isinstance(value, bool | int | float | complex | str | bytes | type(None)):
+        h.update(repr(value).encode())
+    elif isinstance(value, tuple) and all(isinstance(v, int | float | bool) for v in value):
+        h.update(repr(value).encode())
+    else:
+        h.update(b"object:" + type(value).__qualname__.encode())
 
 
-_dep_digest: str | None = None
+def _digest_function(fn: Callable, seen: set[int], h: Any) -> None:
+    """Source of ``fn`` and, recursively, of the numba functions and numbers it uses."""
+    if id(fn) in seen:
+        return
+    seen.add(id(fn))
+    try:
+        h.update(inspect.getsource(fn).encode())
+    except (OSError, TypeError):
+        h.update(repr(fn).encode())
+    g = getattr(fn, "__globals__", {})
+    for name in sorted(fn.__code__.co_names):
+        if name in g:
+            _digest_value(name, g[name], seen, h)
 
 
-def _dependencies_digest() -> str:
-    """Hash of the sources that compiled loops inline (computed once per process)."""
-    global _dep_digest
-    if _dep_digest is None:
+_loop_digest: str | None = None
+
+
+def _loop_sources_digest() -> str:
+    """Hash of the loop's own sources (computed once per process)."""
+    global _loop_digest
+    if _loop_digest is None:
         root = Path(__file__).resolve().parents[1]
-        files = sorted(
-            [*root.joinpath("control").glob("*.py"), *root.joinpath("numerics").glob("*.py"),
-             root / "model" / "dynamics.py", root / "sim" / "loop.py",
-             root / "sim" / "rk4.py"]
-        )  # fmt: skip
+        files = [root / "sim" / "loop.py", root / "sim" / "rk4.py", root / "model" / "dynamics.py",
+                 *sorted(root.joinpath("numerics").glob("*.py"))]  # fmt: skip
         h = hashlib.sha1()
         for f in files:
             h.update(f.name.encode())
             h.update(f.read_bytes())
-        _dep_digest = h.hexdigest()
-    return _dep_digest
+        _loop_digest = h.hexdigest()
+    return _loop_digest
 
 
-def loop_module(law: Callable) -> ModuleType:
-    """Return the loop module compiled for ``law`` (a module-level numba function)."""
-    mod_name = law.py_func.__module__ if hasattr(law, "py_func") else law.__module__
-    fn_name = law.__name__
-    key = (mod_name, fn_name)
-    if key in _loaded:
-        return _loaded[key]
-    if key == ("armlab.control._law", "zero_law"):
-        _loaded[key] = _loop
-        return _loop
-    template = _source_of(_loop.__name__)
-    if _MARK not in template:  # pragma: no cover - guards the template itself
-        raise RuntimeError("armlab.sim.loop lost its CONTROL_LAW marker line")
-    src = template.replace(_MARK, f"from {mod_name} import {fn_name} as control_law")
-    law_src = _source_of(mod_name)
-    digest = hashlib.sha1((src + law_src + _dependencies_digest()).encode()).hexdigest()[:12]
-    stem = f"loop_{mod_name.replace('.', '_')}_{fn_name}_{digest}"
-    folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{stem}.py"
-    if not path.exists() or path.read_text() != src:
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+# ---- writing and loading generated modules --------------------------------------------
+def _write(path: Path, src: str) -> None:
+    if path.exists() and path.read_text() == src:
+        return
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    try:
         with os.fdopen(fd, "w") as fh:
             fh.write(src)
         os.replace(tmp, path)  # atomic: concurrent workers never see half a file
-    spec = importlib.util.spec_from_file_location(f"armlab_kernels.{stem}", path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _load(path: Path, name: str, preset: dict[str, Any] | None = None) -> pytypes.ModuleType:
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    _loaded[key] = module
+    if preset:
+        module.__dict__.update(preset)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[name]
+        raise
     return module
+
+
+_LAW_TEMPLATE = '''"""Law of {qualname}{static}, rewritten by armlab.sim.lawgen from
+{filename}:{line}.  Generated; edit the original law instead.  The names it reads
+from its own module are set on this module before it runs."""
+import math
+
+from numba import njit
+
+from armlab.numerics import inline_jit
+from armlab.sim.law_helpers import (nominal_friction, nominal_gravity, nominal_mass_times,
+                                    nominal_regressor, nominal_solve, nominal_torque)
+from armlab.sim.loop import LAW_SIGNATURE
+
+{body}
+
+law = inline_jit(law)
+
+
+@njit(LAW_SIGNATURE, cache=True, error_model="numpy", fastmath={{"contract"}})
+def law_fn(W, i, t, Tc):
+    law(W, i, t, Tc)
+'''
+
+
+def law_module(compiled: Any) -> pytypes.ModuleType:
+    """The generated module of a :class:`~armlab.control.base.CompiledLaw` (or of a plain
+    numba law in the loop's form, used as it is)."""
+    if compiled in _laws:
+        return _laws[compiled]
+    from armlab.sim import lawgen
+
+    cls = compiled.cls
+    static = dict(compiled.static)
+    fn = cls.law
+    gen = lawgen.generate(fn, cls.params, cls.states, cls.layout, static=static)
+    h = hashlib.sha1(gen.source.encode())
+    h.update(repr(sorted(static.items())).encode())
+    seen: set[int] = set()
+    for name, value in sorted(gen.globals.items()):
+        _digest_value(name, value, seen, h)
+    import armlab.sim.law_helpers as helpers
+
+    _digest_function(helpers.nominal_torque.py_func, seen, h)
+    for f in (helpers.nominal_gravity, helpers.nominal_friction, helpers.nominal_solve,
+              helpers.nominal_regressor, helpers.nominal_mass_times):  # fmt: skip
+        _digest_function(f.py_func, seen, h)
+    h.update(_loop_sources_digest().encode())
+    digest = h.hexdigest()[:16]
+    stem = f"law_{cls.__name__}_{digest}"
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{stem}.py"
+    static_txt = " (" + ", ".join(f"{k}={v!r}" for k, v in static.items()) + ")" if static else ""
+    src = _LAW_TEMPLATE.format(
+        qualname=f"{cls.__module__}.{cls.__qualname__}", static=static_txt,
+        filename=gen.filename, line=fn.__code__.co_firstlineno, body=gen.source,
+    )  # fmt: skip
+    _write(path, src)
+    module = _load(path, f"armlab_kernels.{stem}", gen.globals)
+    module.__armlab_info__ = gen.info  # type: ignore[attr-defined]
+    _laws[compiled] = module
+    return module
+
+
+def _loop_for(law_mod: pytypes.ModuleType) -> pytypes.ModuleType:
+    """The loop module with ``law_mod.law`` inlined."""
+    key = law_mod.__name__
+    if key in _loops:
+        return _loops[key]
+    template = inspect.getsource(_loop)
+    if _MARK not in template:  # pragma: no cover - guards the template itself
+        raise RuntimeError("armlab.sim.loop lost its CONTROL_LAW marker line")
+    src = template.replace(_MARK, f"from {law_mod.__name__} import law as control_law")
+    stem = "loop_" + law_mod.__name__.split(".")[-1][4:]
+    path = cache_dir() / f"{stem}.py"
+    _write(path, src)
+    module = _load(path, f"armlab_kernels.{stem}")
+    _loops[key] = module
+    return module
+
+
+def _generic_loop() -> pytypes.ModuleType:
+    """The loop compiled once for every law (the law as a first-class function)."""
+    global _generic
+    if _generic is None:
+        template = inspect.getsource(_loop)
+        if _GENERIC_MARK not in template:  # pragma: no cover
+            raise RuntimeError("armlab.sim.loop lost its GENERIC marker line")
+        src = template.replace(_GENERIC_MARK, "GENERIC = True  # generated: generic loop")
+        stem = f"loop_generic_{_loop_sources_digest()[:16]}"
+        folder = cache_dir()
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{stem}.py"
+        _write(path, src)
+        _generic = _load(path, f"armlab_kernels.{stem}")
+    return _generic
+
+
+def _is_cached(dispatcher: Any) -> bool:
+    """Whether numba has machine code of ``dispatcher`` in memory or in its disk cache."""
+    if dispatcher.signatures:
+        return True
+    cache = getattr(dispatcher, "_cache", None)
+    path = getattr(cache, "_cache_path", None)
+    if not path:
+        return False
+    qual = dispatcher.py_func.__qualname__
+    return any(p.name.startswith(qual) and p.suffix == ".nbi" for p in Path(path).glob("*.nbi"))
+
+
+_announced: set[str] = set()
+
+
+def _announce(what: str, t0: float) -> None:
+    if time.perf_counter() - t0 > ANNOUNCE_AFTER and what not in _announced:
+        _announced.add(what)
+        print(f"armlab: compiled {what} in {time.perf_counter() - t0:.1f} s "
+              f"(cached for next time)", file=sys.stderr)  # fmt: skip
+
+
+def kernel(compiled: Any, n_arms: int) -> Callable[..., None]:
+    """A callable ``run(*loop_args)`` running :func:`armlab.sim.loop.run_batch` for
+    ``n_arms`` arms with the law of ``compiled``.
+
+    With ``ARMLAB_INLINE=auto`` (the default) the inlined loop runs when it is compiled
+    already (in memory or on disk) or the batch is larger than :data:`GENERIC_MAX_ARMS`;
+    otherwise the generic loop runs, so that a newly written law gives its first result
+    within a second or two.  ``always`` / ``never`` force one of them.
+    """
+    law_mod = law_module(compiled)
+    mode = os.environ.get("ARMLAB_INLINE", "auto")
+    if mode not in ("auto", "always", "never"):
+        from armlab.errors import ParameterError
+
+        raise ParameterError(f"`ARMLAB_INLINE` must be auto, always or never, got {mode!r}")
+    inline = mode == "always" or (
+        mode == "auto" and (n_arms > GENERIC_MAX_ARMS or _inlined_ready(law_mod))
+    )
+    name = compiled.cls.name
+    if inline:
+        loop = _loop_for(law_mod)
+
+        def run_inline(*args: Any) -> None:
+            t0 = time.perf_counter()
+            loop.run_batch(*args, 0)
+            _announce(f"the loop of `{name}`", t0)
+
+        return run_inline
+    generic = _generic_loop()
+
+    def run_generic(*args: Any) -> None:
+        t0 = time.perf_counter()
+        _compile_generic(generic, args)
+        _announce(f"the law `{name}`", t0)
+        generic.run_batch(*args, law_mod.law_fn)
+
+    return run_generic
+
+
+def _inlined_ready(law_mod: pytypes.ModuleType) -> bool:
+    key = law_mod.__name__
+    if key in _loops:
+        return True
+    stem = "loop_" + key.split(".")[-1][4:]
+    index = cache_dir() / "__pycache__"
+    return index.is_dir() and any(index.glob(f"{stem}.run_batch-*.nbi"))
+
+
+def _compile_generic(generic: pytypes.ModuleType, args: tuple) -> None:
+    """Compile (or load from the disk cache) the generic loop for these argument types,
+    with the law argument typed as a first-class function."""
+    import numba
+    from numba import types
+
+    sig = (*(numba.typeof(a) for a in args), types.FunctionType(_loop.LAW_SIGNATURE))
+    dispatcher = generic.run_batch
+    if sig not in [tuple(s) for s in dispatcher.signatures]:
+        t0 = time.perf_counter()
+        dispatcher.disable_compile(False)
+        dispatcher.compile(sig)
+        _announce("the generic loop (once for all laws)", t0)
+    # no further specialisations: a law passed in must convert to the function type,
+    # not compile the loop again for its own dispatcher type
+    dispatcher.disable_compile(True)

@@ -28,9 +28,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
 
-from armlab.control._law import zero_law as control_law  # CONTROL_LAW
 from armlab.model.dynamics import accel
 from armlab.numerics.fastmath import clip, fmax, sincos
 from armlab.numerics.rng import hash_normal, hash_uniform
@@ -100,6 +99,7 @@ OK, NONFINITE, LIMIT = 0, 1, 2
 #   105      _BIG       1.0 where the fast RK4 mode was not valid this step
 #   106-121  _CS        controller state ``X`` (CS_MAX rows)
 #   122-153  _CP        controller parameters ``P`` (CP_MAX rows)
+#   154-155  _UC        torque commanded by the law (before the actuator limit)
 _RS = BLOCK + 8  # row stride (float64 elements)
 _PL = 0
 _TMAX = 9
@@ -120,13 +120,39 @@ CS_MAX = 16  # most controller-state rows a law may use
 CP_MAX = 32  # most controller-parameter rows
 _CS = 106
 _CP = _CS + CS_MAX
-N_ROWS_ALL = _CP + CP_MAX
+_UC = _CP + CP_MAX
+N_ROWS_ALL = _UC + 2
+
+# The law is called as ``control_law(W, j, t, Tc)``: it reads its measurements, reference,
+# parameters and state from the rows above and writes the commanded torque (``_UC``), its
+# switching part, sliding variable and estimate (``_OUT``) and its state (``_CS``).  Laws
+# are written by name and rewritten into this form by :mod:`armlab.sim.lawgen`.  In the
+# generic copy of this module (:mod:`armlab.sim.kernels`, one compiled loop for every law)
+# GENERIC is True and the law is the run-time argument ``law_fn`` instead of the inlined
+# global ``control_law``.
+GENERIC = False  # GENERIC
+#: The numba signature of a law in the loop's form.
+LAW_SIGNATURE = types.void(types.float64[:, ::1], types.intp, types.float64, types.float64)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _open_loop(W, i, t, Tc):
+    """Open loop, no torque: the law of this module as it is (written in the loop's form)."""
+    for r in range(2):
+        W[_UC + r, i] = 0.0
+        W[_OUT + r, i] = 0.0
+        W[_OUT + 2 + r, i] = math.nan
+        W[_OUT + 4 + r, i] = math.nan
+
+
+control_law = _open_loop  # CONTROL_LAW
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _run_block(
     i0, i1, plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
     tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status, fail,
+    law_fn,
 ):  # fmt: skip
     # The steps below are closures: numba inlines them here and, unlike calls to other
     # functions, they add no reference counting of the arrays they use (an atomic
@@ -136,7 +162,7 @@ def _run_block(
     # ---- block-local workspace (row map at the top of the module) ----
     W = np.zeros((N_ROWS_ALL, _RS))
     cs = W[_CS:_CP]
-    cp = W[_CP:]
+    cp = W[_CP:_UC]
     for j in range(nb):
         i = i0 + j
         for r in range(cpar.shape[0]):
@@ -273,25 +299,16 @@ def _run_block(
         for j in range(nb):
             x1 = W[_Q1, j]
             x2 = W[_Q2, j]
-            s1 = W[_S1, j]
-            c1 = W[_C1, j]
-            s2 = W[_S2, j]
-            c2 = W[_C2, j]
             r1 = W[_REF, j]
             r2 = W[_REF + 1, j]
-            u1, u2, sw1, sw2, sv1, sv2, e1, e2 = control_law(
-                cp, cs, j, t, Tc, x1, x2, W[_W1, j], W[_W2, j], s1, c1, s2, c2,
-                s1 * c2 + c1 * s2, c1 * c2 - s1 * s2, r1, r2, W[_REF + 2, j],
-                W[_REF + 3, j], W[_REF + 4, j], W[_REF + 5, j],
-            )  # fmt: skip
-            u1 = clip(u1, -W[_TMAX, j], W[_TMAX, j])
-            u2 = clip(u2, -W[_TMAX + 1, j], W[_TMAX + 1, j])
-            W[_OUT, j] = sw1
-            W[_OUT + 1, j] = sw2
-            W[_OUT + 2, j] = sv1
-            W[_OUT + 3, j] = sv2
-            W[_OUT + 4, j] = e1
-            W[_OUT + 5, j] = e2
+            if GENERIC:
+                law_fn(W, j, t, Tc)
+            else:
+                control_law(W, j, t, Tc)
+            u1 = clip(W[_UC, j], -W[_TMAX, j], W[_TMAX, j])
+            u2 = clip(W[_UC + 1, j], -W[_TMAX + 1, j], W[_TMAX + 1, j])
+            sv1 = W[_OUT + 2, j]
+            sv2 = W[_OUT + 3, j]
             du1 = abs(u1 - W[_TAU1, j])
             du2 = abs(u2 - W[_TAU2, j])
             W[_TAU1, j] = u1
@@ -486,7 +503,7 @@ def _run_block(
 def run_batch(
     plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
     tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status, fail,
-    n_threads,
+    n_threads, law_fn,
 ):  # fmt: skip
     """Run N arms; see the module docstring.  ``x0`` is overwritten with the final state.
 
@@ -506,5 +523,5 @@ def run_batch(
         _run_block(
             i0, i1, plant, cpar, cstate, x0, ref, ref_idx, dtab, dtab_idx, dpar, seeds, dflags,
             tau_max, phi, h, n_sub, n_ctrl, k_after, sos, limits, rec_stride, rec, acc, status,
-            fail,
+            fail, law_fn,
         )  # fmt: skip
