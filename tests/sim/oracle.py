@@ -3,6 +3,11 @@
 It shares nothing with :mod:`armlab.sim.loop` but the model class: dynamics through
 ``TwoLinkArm.forward_dynamics`` (NumPy), libm sin/cos, the thesis SMC written out again
 from SPEC section 2, and its own RK4 with zero-order hold.
+
+The plant's friction comes with ``forward_dynamics``: ``F = b qd + fc sign(qd)`` from
+``TwoLinkArm.friction`` (``np.sign``, so no Coulomb torque at ``qd = 0``, the model's
+convention; the loop's ``armlab.model.dynamics.sgn`` agrees), not from the loop's code.
+``tests/sim/test_invariants.py`` checks it against the manipulator equation.
 """
 
 from __future__ import annotations
