@@ -32,15 +32,18 @@ def test_run_order_grid_then_samples(small_study):
     assert got == want
 
 
-def test_random_draws_come_from_root_seed_and_index(small_study):
+def test_random_draws_come_from_root_seed_entry_and_block(small_study):
+    """Entry k of run i: item i % DRAW_BLOCK of one draw from default_rng([root, k, block])."""
+    from armlab.batch.study import DRAW_BLOCK
+
     st, _ = load_study(small_study)
     for index in (0, 5, 11):
         values, overrides = st.realise(index)
-        rng = np.random.default_rng([7, index])
-        seed = int(rng.integers(0, 2**32))
-        k = rng.uniform([20.0, 15.0], [28.0, 23.0])
-        assert values["seed"] == seed == overrides["seed"]
-        assert values["controller.K"] == list(k)
+        b, j = divmod(index, DRAW_BLOCK)
+        seeds = np.random.default_rng([7, 0, b]).integers(0, 2**32, size=DRAW_BLOCK)
+        k = np.random.default_rng([7, 1, b]).uniform([20.0, 15.0], [28.0, 23.0], (DRAW_BLOCK, 2))
+        assert values["seed"] == int(seeds[j]) == overrides["seed"]
+        assert values["controller.K"] == list(k[j])
         # scaled paths: low = -A, high = +A
         a = values["amplitude"]
         assert overrides["disturbance.d1.low"] == -a and overrides["disturbance.d1.high"] == a
@@ -213,9 +216,10 @@ def test_table_values_and_indexed_paths(tmp_path):
     plan = make_plan(st, text, path)
     assert plan.scenario(0).disturbance.d1 == {"kind": "sine", "amplitude": 8.0}
     assert plan.scenario(3).initial.q == [0.1, 0.0]
+    assert plan.fast  # whole tables and indexed paths build by columns too
     built = _build(plan, 0, st.n_runs)
-    assert all(e == "" for e in built[4])
-    table = _table(plan, 0, st.n_runs, built, _simulate(plan, built[0], 1))
+    assert all(e == "" for e in built.errors)
+    table = _table(plan, 0, st.n_runs, built, _simulate(plan, built.runs, built.configs, 1))
     col = table.column("disturbance.d1").to_pylist()
     assert [json.loads(x) for x in col[::2]] == [
         {"kind": "sine", "amplitude": 8.0},
@@ -223,4 +227,45 @@ def test_table_values_and_indexed_paths(tmp_path):
         3.0,
     ]
     assert table.column("initial.q[0]").to_pylist() == [0.0, 0.1] * 3
-    assert (table.column("status").to_numpy() == 0).all()
+    assert set(table.column("status").to_pylist()) == {"finished"}
+
+
+def test_chunk_inputs_equal_the_runs_alone(tmp_path):
+    """Inputs of any range of runs (across draw blocks) equal each run's realise()."""
+    from armlab.batch.study import DRAW_BLOCK
+
+    path = write_study(
+        tmp_path,
+        """
+        base = "thesis_slow_sat"
+        n_samples = 1500
+        [[grid]]
+        path = "plant.m1"
+        values = [0.5, 0.9]
+        [[random]]
+        path = "controller.K"
+        distribution = "normal"
+        mean = [24.0, 19.0]
+        std = [1.0, 1.0]
+        [[random]]
+        path = "seed"
+        distribution = "integers"
+        high = 1000
+    """,
+    )
+    st, _ = load_study(path)
+    assert st.n_runs == 3000 > 2 * DRAW_BLOCK
+    for start, stop in [(0, 3000), (1000, 1050), (1023, 1025), (2990, 3000), (7, 7)]:
+        inp = st.inputs(start, stop)
+        k_draws, seeds = inp.draws
+        m1 = inp.entry_array(0)
+        for i, index in enumerate(range(start, stop)):
+            if index % 97 and stop - start > 100:
+                continue  # a sample of the long ranges
+            values, _ = st.realise(index)
+            assert values["plant.m1"] == m1[i]
+            assert values["controller.K"] == list(k_draws[i])
+            assert values["seed"] == seeds[i]
+    # the draws of distinct runs differ (no block repeats another)
+    k = st.inputs(0, 3000).draws[0]
+    assert np.unique(k[:, 0]).size == 3000

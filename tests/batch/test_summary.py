@@ -69,5 +69,40 @@ def test_summary_of_every_shape(tmp_path, top, tables, figures):
     assert s["figures"] == figures
     for f in figures:
         assert (tmp_path / "out" / f).is_file()
-    assert 0 <= s["success"]["ci95"][0] <= s["success"]["rate"] <= s["success"]["ci95"][1] <= 1
+    p = s["passed"]
+    assert 0 <= p["ci95"][0] <= p["rate"] <= p["ci95"][1] <= 1
     assert "Wilson 95 %" in (tmp_path / "out" / "summary.md").read_text()
+
+
+def test_figure_functions_draw_into_a_given_axes():
+    """plots.sweep functions take data and an optional ax and return what they drew."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    from armlab.plots import sweep as ps
+
+    fig = Figure()
+    ax = fig.add_subplot()
+    x = np.linspace(0, 1, 20)
+    v = x**2
+    failed = x > 0.9
+    assert ps.plot_metric(x, v, failed, xlabel="x", ylabel="v", ax=ax) is ax
+    assert len(ax.lines) == 2  # finished dots and failed crosses
+    ax2, im = ps.plot_heatmap([1, 2], [3, 4, 5], np.arange(6.0).reshape(3, 2), xlabel="a",
+                              ylabel="b", label="v")  # fmt: skip
+    assert im.get_array().shape == (3, 2) and ax2.figure is not fig
+    ax3 = ps.plot_histogram(v, xlabel="v", bound=0.5)
+    assert sum(p.get_height() for p in ax3.patches) == 20
+    ax4 = ps.plot_pass_rate([0, 1], [0.5, 1.0], [0.2, 0.7], [0.8, 1.0], xlabel="m")
+    assert ax4.get_ylim() == (-0.03, 1.03)
+
+
+def test_library_code_selects_no_backend():
+    """The summary and the sweep figures never call matplotlib.use."""
+    from pathlib import Path
+
+    import armlab.batch.summary as summary
+    import armlab.plots.sweep as ps
+
+    for mod in (summary, ps):
+        assert "matplotlib.use(" not in Path(mod.__file__).read_text()

@@ -15,7 +15,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from armlab.batch import ResumeError, load_study, make_plan, run_sweep, wilson_interval
-from armlab.batch.sweep import RunBuilder, _build, same_run
+from armlab.batch.build import RunBuilder, same_run
 from armlab.errors import SamplingWarning
 from tests.batch.conftest import SMALL, assert_same_rows, read_rows, write_study
 
@@ -49,7 +49,7 @@ def test_table_rows_and_metadata(reference_sweep):
         "max_error_after_2",
         "status",
         "fail_time",
-        "success",
+        "passed",
         "error",
     ):
         assert c in names, c
@@ -65,8 +65,7 @@ def test_table_rows_and_metadata(reference_sweep):
     assert meta[b"armlab.version"].decode() == __import__("armlab").__version__
     assert b'base = "thesis_dist3"' in meta[b"armlab.study_toml"]
     assert json.loads(meta[b"armlab.study_json"])["chunk_size"] == 5
-    status = table.column("status").to_numpy()
-    assert set(status) <= {0, 1, 2}
+    assert set(table.column("status").to_pylist()) <= {"finished", "diverged", "state_limit"}
     assert sorted(p.name for p in (out / "chunks").glob("*.parquet")) == [
         "chunk_00000.parquet",
         "chunk_00001.parquet",
@@ -77,11 +76,11 @@ def test_table_rows_and_metadata(reference_sweep):
 def test_summary_files(reference_sweep):
     _, out, table = reference_sweep
     s = json.loads((out / "summary.json").read_text())
-    ok = table.column("success").to_numpy()
-    assert s["n_runs"] == 12 and s["success"]["n_success"] == int(ok.sum())
+    ok = table.column("passed").to_numpy()
+    assert s["n_runs"] == 12 and s["passed"]["n_passed"] == int(ok.sum())
     lo, hi = wilson_interval(int(ok.sum()), 12)
-    assert s["success"]["ci95"] == pytest.approx([lo, hi])
-    assert "max_error_after < 0.05" in s["success"]["criterion"]
+    assert s["passed"]["ci95"] == pytest.approx([lo, hi])
+    assert "max_error_after < 0.05" in s["passed"]["criterion"]
     md = (out / "summary.md").read_text()
     assert "Wilson 95 %" in md and "armlab simulate" in md
     for f in ("robustness_map.png", "success_rate.png", "histograms.png"):
@@ -112,15 +111,115 @@ def test_worst_runs_replay_alone(reference_sweep):
         assert res.metrics["peak_torque"][0, 0] == row["peak_torque_1"]
 
 
-def test_any_run_replays_from_the_folder(reference_sweep):
+def assert_rows_replay_alone(out: Path, table) -> None:
+    """Every row, its scenario rebuilt from the folder and simulated alone, gives the
+    row's status and every metric bit for bit."""
     from armlab.batch import load_plan
     from armlab.sim import simulate_batch
+    from armlab.sim.engine import METRICS
+    from armlab.sim.status import status_text
 
-    _, out, table = reference_sweep
     plan = load_plan(out)
-    sc = plan.scenario(7)
-    res = simulate_batch([sc.to_run()], sc.sim_config(), warn=False)
-    assert res.metrics["iae"][0, 1] == table.column("iae_2")[7].as_py()
+    rows = table.to_pylist()
+    for i, row in enumerate(rows):
+        sc = plan.scenario(i)
+        res = simulate_batch([sc.to_run()], sc.sim_config(), warn=False)
+        assert row["status"] == status_text(res.status[0]), i
+        assert row["seed"] == sc.seed
+        for m in METRICS:
+            for j in (0, 1):
+                got, want = row[f"{m}_{j + 1}"], float(res.metrics[m][0, j])
+                assert got == want or (np.isnan(got) and np.isnan(want)), (i, m, j)
+
+
+def test_every_run_replays_from_the_folder(reference_sweep):
+    _, out, table = reference_sweep
+    assert_rows_replay_alone(out, table)
+
+
+def test_status_and_passed_are_separate(reference_sweep):
+    """`status` is how a run ended, `passed` the criterion; the summary counts both."""
+    study, out, table = reference_sweep
+    st, _ = load_study(study)
+    status = np.array(table.column("status").to_pylist())
+    passed = table.column("passed").to_numpy()
+    err = np.maximum(
+        table.column("max_error_after_1").to_numpy(), table.column("max_error_after_2").to_numpy()
+    )
+    np.testing.assert_array_equal(passed, (status == "finished") & (err < 0.05))
+    assert (status == "finished").sum() > passed.sum() > 0  # finished but not passed exists
+    s = json.loads((out / "summary.json").read_text())
+    assert s["n_finished"] == int((status == "finished").sum())
+    assert s["status"]["finished"] == s["n_finished"]
+    assert sum(s["status"].values()) == 12
+    from armlab.batch.summary import headline
+
+    line = headline(s)
+    assert line.startswith(f"finished: {s['n_finished']}, passed: {int(passed.sum())} of 12 (")
+    assert line in (out / "summary.md").read_text()
+
+
+RANDOM_EVERYTHING = """
+name = "random_everything"
+base = "thesis_dist3"
+root_seed = 11
+n_samples = 6
+chunk_size = 4
+[overrides]
+"sim.t_final" = 0.3
+"sim.transient" = 0.1
+"sim.dt" = 2e-4
+"sim.control_rate" = 5000.0
+[[grid]]
+path = "nominal.m1"
+values = [0.6, 0.8]
+[[random]]
+path = "plant.m2"
+distribution = "uniform"
+low = 0.3
+high = 0.7
+[[random]]
+path = "controller.K"
+distribution = "uniform"
+low = [18.0, 14.0]
+high = [30.0, 24.0]
+[[random]]
+path = "initial.q"
+distribution = "normal"
+mean = [0.0, 0.0]
+std = [0.05, 0.05]
+[[random]]
+name = "amp"
+path = ["disturbance.d1.low", "disturbance.d1.high"]
+scale = [-1.0, 1.0]
+distribution = "uniform"
+low = 0.0
+high = 15.0
+[[random]]
+path = "seed"
+distribution = "integers"
+"""
+
+
+def test_random_sections_build_by_columns_and_replay(tmp_path):
+    """Every section varied at random: the column builder is used, equals the scenario
+    path run by run, and every row replays alone bit for bit."""
+    study = write_study(tmp_path, RANDOM_EVERYTHING)
+    st, text = load_study(study)
+    plan = make_plan(st, text, study)
+    assert plan.fast
+    built = plan.builder().build(0, st.n_runs)
+    slow = RunBuilder(plan.base, st)
+    for i, run in enumerate(built.runs):
+        ref_run, ref_config = slow.slow(st.realise(i)[1])
+        assert same_run(run, ref_run) and built.configs[i] == ref_config, i
+    # grid values share objects: two nominal masses, two controllers per K draw at most
+    assert len({id(r.controller.nominal) for r in built.runs}) <= st.n_runs
+    table = read_rows(run_sweep(study, tmp_path / "out", progress=False))
+    assert_rows_replay_alone(tmp_path / "out", table)
+    # the worst runs' scenario files replay too
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["worst"] and all(Path(w["scenario"]).is_file() for w in s["worst"])
 
 
 def test_rows_do_not_depend_on_chunking(tmp_path, reference_sweep):
@@ -134,15 +233,19 @@ def test_fast_builder_equals_scenario_path(small_study):
     st, text = load_study(small_study)
     plan = make_plan(st, text, small_study)
     assert plan.fast
-    fast = _build(plan, 0, 12)[0]
+    built = plan.builder().build(0, 12)
+    assert built.pos.tolist() == list(range(12)) and built.errors == [""] * 12
     slow = RunBuilder(plan.base, st)
-    for i, (run, config) in enumerate(fast):
+    for i, (run, config) in enumerate(zip(built.runs, built.configs, strict=True)):
         ref_run, ref_config = slow.slow(st.realise(i)[1])
         assert same_run(run, ref_run) and config == ref_config
+    # one plant per mass and one disturbance per amplitude, shared by their runs
+    assert len({id(r.plant) for r in built.runs}) == 3
+    assert len({id(r.disturbance) for r in built.runs}) == 2
 
 
 def test_invalid_draws_become_rows(tmp_path):
-    """A random draw the scenario rejects (negative mass) is a row with status 3."""
+    """A random draw the scenario rejects (negative mass) is a row with status 'invalid'."""
     study = write_study(
         tmp_path,
         """
@@ -166,12 +269,12 @@ def test_invalid_draws_become_rows(tmp_path):
     m2 = np.array([st.realise(i)[0]["plant.m2"] for i in range(20)])
     assert m2[0] > 0 and m2[-1] > 0 and (m2 <= 0).any()  # the plan checks runs 0 and 19
     table = read_rows(run_sweep(study, tmp_path / "out", progress=False))
-    status = table.column("status").to_numpy()
-    np.testing.assert_array_equal(status == 3, m2 <= 0)
+    status = np.array(table.column("status").to_pylist())
+    np.testing.assert_array_equal(status == "invalid", m2 <= 0)
     err = table.column("error").to_pylist()
     assert all(("plant.m2" in e) == (m <= 0) for e, m in zip(err, m2, strict=True))
     assert np.isnan(table.column("rms_error_1").to_numpy()[m2 <= 0]).all()
-    assert not table.column("success").to_numpy()[m2 <= 0].any()
+    assert not table.column("passed").to_numpy()[m2 <= 0].any()
 
 
 def test_resume_after_lost_chunks(tmp_path, reference_sweep):
@@ -273,7 +376,7 @@ def test_a_sweep_may_vary_controller_type_and_sim_settings(tmp_path):
     study = write_study(tmp_path, MIXED)
     with pytest.warns(SamplingWarning, match="integral_smc"):  # 2.5 kHz is slow for it
         table = read_rows(run_sweep(study, tmp_path / "out", progress=False))
-    assert table.num_rows == 6 and all(table.column("success").to_pylist())
+    assert table.num_rows == 6 and all(table.column("passed").to_pylist())
     assert table.column("controller.type").to_pylist() == [
         "smc", "smc", "pd_gravity", "pd_gravity", "integral_smc", "integral_smc"
     ]  # fmt: skip

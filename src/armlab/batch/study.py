@@ -9,9 +9,12 @@ times ``n_samples`` random draws per grid point::
 
     index = grid_index * n_samples + sample          # 0 <= sample < n_samples
 
-Run ``index`` draws its ``[[random]]`` values, in the order they are listed, from
-``numpy.random.default_rng([root_seed, index])``: a run's inputs depend on the study and
-its index alone, never on how the sweep was split into chunks or workers.
+Random entry ``k`` (its place in ``[[random]]``) is drawn in blocks of
+:data:`DRAW_BLOCK` runs: block ``b = index // DRAW_BLOCK`` is one vectorised draw of
+``DRAW_BLOCK`` values from ``numpy.random.default_rng([root_seed, k, b])`` and run
+``index`` takes entry ``index % DRAW_BLOCK`` of it.  A run's inputs depend on the study and
+its index alone, never on how the sweep was split into chunks or workers, and the inputs
+of a whole chunk are a few NumPy calls (:meth:`Study.inputs`), not a generator per run.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import math
 import re
 import tomllib
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
@@ -33,6 +37,8 @@ from armlab.errors import ScenarioError
 
 __all__ = [
     "DISTRIBUTIONS",
+    "DRAW_BLOCK",
+    "Inputs",
     "GridAxis",
     "RandomVar",
     "Study",
@@ -59,11 +65,14 @@ METRIC_NAMES = (
 
 #: Column names of the result table that are not inputs.
 RESERVED_COLUMNS = frozenset(
-    {"index", "status", "fail_time", "success", "error"}
+    {"index", "status", "fail_time", "passed", "success", "error"}
     | {f"{m}_{j}" for m in METRIC_NAMES for j in (1, 2)}
 )
 
 DISTRIBUTIONS = ("uniform", "normal", "log-uniform", "integers")
+
+#: Runs per block of random draws (see the module docstring); part of the run numbering.
+DRAW_BLOCK = 1024
 
 _PATH_RE = re.compile(r"^[A-Za-z_]\w*(\[\d+\])*(\.\w+(\[\d+\])*)*$")
 
@@ -276,19 +285,19 @@ class RandomVar(Varied):
                 return len(v)
         return None
 
-    def draw(self, rng: np.random.Generator) -> Any:
-        """One value (float, int or list of floats) from ``rng``."""
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` draws from ``rng`` in one call: shape ``(n,)``, or ``(n, size)`` for a
+        vector entry; int64 (uint64 above 2**62) for ``integers``, else float64."""
         d, size = self.distribution, self.size
+        shape = (n,) if size is None else (n, size)
         if d == "integers":
             lo, hi = self.int_bounds()
-            return int(rng.integers(lo, hi, dtype=np.uint64 if hi > 2**62 else np.int64))
+            return rng.integers(lo, hi, size=n, dtype=np.uint64 if hi > 2**62 else np.int64)
         if d == "uniform":
-            x = rng.uniform(self.low, self.high, size=size)
-        elif d == "normal":
-            x = rng.normal(self.mean, self.std, size=size)
-        else:
-            x = np.exp(rng.uniform(np.log(self.low), np.log(self.high), size=size))
-        return float(x) if size is None else [float(v) for v in x]
+            return rng.uniform(self.low, self.high, size=shape)
+        if d == "normal":
+            return rng.normal(self.mean, self.std, size=shape)
+        return np.exp(rng.uniform(np.log(self.low), np.log(self.high), size=shape))
 
 
 class SummaryOptions(_Model):
@@ -413,37 +422,61 @@ class Study(_Model):
         start = chunk * self.chunk_size
         return start, min(start + self.chunk_size, self.n_runs)
 
+    def inputs(self, start: int, stop: int) -> Inputs:
+        """The inputs of runs ``[start, stop)`` as columns (see :class:`Inputs`)."""
+        if not 0 <= start <= stop <= self.n_runs:
+            raise IndexError(f"runs [{start}, {stop}) outside [0, {self.n_runs})")
+        index = np.arange(start, stop, dtype=np.int64)
+        g = index // self.n_samples
+        codes: list[np.ndarray] = []
+        if self.grid:
+            codes = list(np.unravel_index(g, self.grid_shape))  # C order: last axis fastest
+        draws = []
+        for k in range(len(self.random)):
+            parts = []
+            for b in range(start // DRAW_BLOCK, -(-stop // DRAW_BLOCK)):
+                block = self._block(k, b)
+                lo = max(start - b * DRAW_BLOCK, 0)
+                hi = min(stop - b * DRAW_BLOCK, DRAW_BLOCK)
+                parts.append(block[lo:hi])
+            draws.append(np.concatenate(parts) if parts else self._block(k, 0)[:0])
+        return Inputs(self, start, stop, tuple(codes), tuple(draws))
+
+    def _block(self, k: int, b: int) -> np.ndarray:
+        """Block ``b`` of random entry ``k`` (the last few are kept)."""
+        cache = self._blocks
+        key = (k, b)
+        block = cache.get(key)
+        if block is None:
+            if len(cache) >= 4 * max(1, len(self.random)):
+                cache.clear()
+            rng = np.random.default_rng([self.root_seed, k, b])
+            block = cache[key] = self.random[k].draw(rng, DRAW_BLOCK)
+            block.flags.writeable = False
+        return block
+
+    @cached_property
+    def _blocks(self) -> dict[tuple[int, int], np.ndarray]:
+        return {}
+
     def realise(self, index: int) -> tuple[dict[str, Any], dict[str, Any]]:
         """Inputs of run ``index``: ``(values by column, scenario overrides by path)``.
 
         ``values`` holds each entry's value under its column (name or path) and the value
-        each of its paths received (after ``scale``).
-
-        Grid values first (axis by axis), then random draws from
-        ``default_rng([root_seed, index])`` in the order of ``[[random]]``.
+        each of its paths received (after ``scale``), as plain Python values (the same
+        numbers as :meth:`inputs` gives for the run).
         """
         if not 0 <= index < self.n_runs:
             raise IndexError(f"run index {index} outside [0, {self.n_runs})")
-        g, _ = divmod(index, self.n_samples)
+        inp = self.inputs(index, index + 1)
         values: dict[str, Any] = {}
         overrides: dict[str, Any] = {}
-        if self.grid:
-            ks = []
-            for n in reversed(self.grid_shape):  # C order: the last axis varies fastest
-                g, k = divmod(g, n)
-                ks.append(k)
-            for axis, k in zip(self.grid, reversed(ks), strict=True):
-                v = axis.axis_values()[k]
-                values[axis.column] = v
-                overrides.update(axis.assign(v))
-                values.update({p: x for p, x in axis.assign(v).items() if p not in values})
-        if self.random:
-            rng = np.random.default_rng([self.root_seed, index])
-            for var in self.random:
-                v = var.draw(rng)
-                values[var.column] = v
-                overrides.update(var.assign(v))
-                values.update({p: x for p, x in var.assign(v).items() if p not in values})
+        for k, (_, entry) in enumerate(self.entries()):
+            v = inp.entry_value(k, 0)
+            values[entry.column] = v
+            assigned = entry.assign(v)
+            overrides.update(assigned)
+            values.update({p: x for p, x in assigned.items() if p not in values})
         return values, overrides
 
     def validation_indices(self) -> list[int]:
@@ -472,6 +505,85 @@ class Study(_Model):
         }
         text = json.dumps([data, extra], sort_keys=True, default=repr)
         return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _plain_value(x: Any) -> Any:
+    """A drawn value as a plain Python value: int, float or list of floats."""
+    if isinstance(x, np.ndarray):
+        return [float(v) for v in x]
+    if isinstance(x, np.integer):
+        return int(x)
+    return float(x)
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """The inputs of the runs ``[start, stop)`` of a study, as columns.
+
+    Attributes
+    ----------
+    codes : tuple of (n,) int arrays
+        Per grid axis, the position of each run's value in ``axis.axis_values()``.
+    draws : tuple of arrays
+        Per random entry, the draws: ``(n,)`` or ``(n, size)``.
+    """
+
+    study: Study
+    start: int
+    stop: int
+    codes: tuple[np.ndarray, ...]
+    draws: tuple[np.ndarray, ...]
+
+    @property
+    def n(self) -> int:
+        return self.stop - self.start
+
+    def entry_value(self, k: int, i: int) -> Any:
+        """Value of entry ``k`` (grid axes, then random entries) for run ``start + i``."""
+        ng = len(self.codes)
+        if k < ng:
+            return self.study.grid[k].axis_values()[int(self.codes[k][i])]
+        return _plain_value(self.draws[k - ng][i])
+
+    def entry_key(self, k: int) -> np.ndarray:
+        """(n, c) int64 keys of entry ``k``: runs with equal rows have equal values."""
+        ng = len(self.codes)
+        if k < ng:
+            return self.codes[k].astype(np.int64).reshape(-1, 1)
+        d = np.ascontiguousarray(self.draws[k - ng])
+        if d.dtype == np.float64:
+            d = d + 0.0  # -0.0 and 0.0 are one value
+        return d.view(np.int64).reshape(self.n, -1)
+
+    def entry_array(self, k: int) -> np.ndarray | list[Any]:
+        """Values of entry ``k`` per run: an array for numbers and vectors, else a list."""
+        ng = len(self.codes)
+        if k >= ng:
+            return self.draws[k - ng]
+        vals = self.study.grid[k].axis_values()
+        table = _as_array(vals)
+        if table is None:
+            return [vals[int(c)] for c in self.codes[k]]
+        return table[self.codes[k]]
+
+    def path_array(self, k: int, j: int) -> np.ndarray | list[Any]:
+        """Values that path ``j`` of entry ``k`` receives per run (after ``scale``)."""
+        entry = self.study.entries()[k][1]
+        v = self.entry_array(k)
+        if entry.scale is None:
+            return v
+        return np.asarray(v, dtype=np.float64) * entry.scale[j] + 0.0
+
+
+def _as_array(vals: list[Any]) -> np.ndarray | None:
+    """The values as an int64 / float64 array (vectors as rows), or None."""
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
+        return np.asarray(vals, dtype=np.int64)
+    if all(_is_number(v) for v in vals):
+        return np.asarray(vals, dtype=np.float64)
+    if all(_is_vector(v) for v in vals) and len({len(v) for v in vals}) == 1:
+        return np.asarray(vals, dtype=np.float64)
+    return None
 
 
 def _loc(loc: Sequence[Any]) -> str:

@@ -1,19 +1,23 @@
-"""Summary of a finished sweep: success rate, figures, worst runs.
+"""Summary of a finished sweep: how runs ended, pass rate, figures, worst runs.
 
-:func:`write_summary` writes into the sweep folder
+Two things are counted apart: ``status`` says how a run ended (``finished``, ``diverged``,
+``state_limit``, or ``invalid`` for inputs the scenario rejects) and ``passed`` whether it
+met the study's success criterion (finished, and every ``[success]`` metric below its
+bound).  :func:`write_summary` writes into the sweep folder
 
-* ``summary.json`` and ``summary.md``: runs, success rate against the study's ``[success]``
-  bounds with a Wilson 95 % confidence interval, runs per status, statistics of the key
-  metrics, the worst runs and the command that replays each one, the throughput;
+* ``summary.json`` and ``summary.md``: runs per status, the pass rate with a Wilson 95 %
+  confidence interval, statistics of the key metrics, the worst runs and the command that
+  replays each one, the throughput;
 * ``robustness_map.png``: the ranking metric over two varied inputs (a heatmap of the
   ``summary.aggregate`` over the other inputs when both are grid axes, else a scatter);
-* ``success_rate.png``: the success rate per value (or bin) of each varied input, with
+* ``success_rate.png``: the pass rate per value (or bin) of each varied input, with
   Wilson intervals;
 * ``histograms.png``: histograms of the key metrics;
 * ``worst/run_NNNNN.toml``: the realised scenario of each worst run, which
   ``armlab simulate worst/run_NNNNN.toml --out ...`` replays alone.
 
-Figures use matplotlib's object API (no pyplot, no display needed).
+The figures are drawn by :mod:`armlab.plots.sweep` (matplotlib's object API, no pyplot,
+no display needed); this module only prepares their data.
 """
 
 from __future__ import annotations
@@ -25,7 +29,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["metric_values", "wilson_interval", "write_summary"]
+from armlab.batch.sweep import STATUSES
+from armlab.sim.status import FINISHED
+
+__all__ = ["headline", "metric_values", "wilson_interval", "write_summary"]
 
 FIGURES = ("robustness_map.png", "success_rate.png", "histograms.png")
 
@@ -60,7 +67,7 @@ def metric_values(df, name: str) -> np.ndarray:
 
 
 def _criterion(study) -> str:
-    parts = ["finished (status 0)"]
+    parts = ["finished"]
     for m, bound in study.success.items():
         joint = f"joint {m[-1]}" if m.endswith(("_1", "_2")) else "both joints"
         parts.append(f"{m} < {bound:g} ({joint})")
@@ -99,35 +106,23 @@ def _inputs(plan) -> list[tuple[str, bool]]:
     return out
 
 
-def _norm(v: np.ndarray):
-    """A log colour scale when positive values span more than two decades, else linear."""
-    from matplotlib.colors import LogNorm
-
-    f = v[np.isfinite(v)]
-    if f.size and f.min() > 0 and f.max() / f.min() > 100:
-        return LogNorm(f.min(), f.max())
-    return None
-
-
 def write_summary(plan, table, out: Path, *, throughput: dict[str, Any] | None = None) -> dict:
     """Write summary.json, summary.md, the figures and ``worst/``; return the summary."""
     out = Path(out)
     df = table.to_pandas()
     study = plan.study
     n = len(df)
-    k = int(df["success"].sum())
+    status = df["status"].to_numpy().astype(str)
+    finished = status == FINISHED
+    k = int(df["passed"].sum())
     lo, hi = wilson_interval(k, n)
-    status = df["status"].to_numpy()
-    from armlab.batch.sweep import STATUS_TEXT
-
-    by_status = {
-        STATUS_TEXT.get(int(s), str(s)): int((status == s).sum()) for s in np.unique(status)
-    }
+    by_status = {s: int((status == s).sum()) for s in STATUSES}
+    by_status.update({s: int((status == s).sum()) for s in np.unique(status) if s not in by_status})
     rank = _rank_metric(study)
     rank_v = metric_values(df, rank)
     metrics = {}
     for m in dict.fromkeys([rank, *study.success, *study.summary.histograms]):
-        metrics[m] = _stats(metric_values(df, m)[status == 0])
+        metrics[m] = _stats(metric_values(df, m)[finished])
 
     worst = _worst(plan, df, rank, rank_v, out)
     figures = _figures(plan, df, rank, rank_v, out)
@@ -138,15 +133,17 @@ def write_summary(plan, table, out: Path, *, throughput: dict[str, Any] | None =
         "armlab_version": plan.version,
         "base": study.base,
         "n_runs": n,
-        "success": {
+        "status": by_status,
+        "n_finished": int(finished.sum()),
+        "passed": {
             "criterion": _criterion(study),
             "bounds": dict(study.success),
-            "n_success": k,
+            "n_passed": k,
+            "n_runs": n,
             "rate": k / n if n else float("nan"),
             "ci95": [lo, hi],
             "ci_method": "Wilson score interval, 95 %",
         },
-        "status": by_status,
         "rank_metric": rank,
         "metrics": metrics,
         "worst": worst,
@@ -157,6 +154,18 @@ def write_summary(plan, table, out: Path, *, throughput: dict[str, Any] | None =
     (out / "summary.json").write_text(text + "\n", encoding="utf-8")
     (out / "summary.md").write_text(_markdown(summary, plan), encoding="utf-8")
     return json.loads(text)
+
+
+def headline(summary: dict[str, Any]) -> str:
+    """``finished: 288, passed: 192 of 288 (66.7 %, 95 % Wilson interval 61.0 - 72.0 %)``."""
+    p = summary["passed"]
+    n = p["n_runs"]
+    rate = f"{100 * p['rate']:.1f} %" if n else "no runs"
+    lo, hi = p["ci95"]
+    return (
+        f"finished: {summary['n_finished']}, passed: {p['n_passed']} of {n} ({rate}, "
+        f"95 % Wilson interval {100 * lo:.1f} - {100 * hi:.1f} %)"
+    )
 
 
 def _json_default(x: Any) -> Any:
@@ -192,8 +201,8 @@ def _worst(plan, df, rank: str, rank_v: np.ndarray, out: Path) -> list[dict[str,
     n_worst = plan.study.summary.worst
     if n_worst == 0 or len(df) == 0:
         return []
-    status = df["status"].to_numpy()
-    key = np.where(status != 0, np.inf, np.nan_to_num(rank_v, nan=np.inf))
+    finished = df["status"].to_numpy().astype(str) == FINISHED
+    key = np.where(~finished, np.inf, np.nan_to_num(rank_v, nan=np.inf))
     order = np.lexsort((df["index"].to_numpy(), -key))[:n_worst]
     input_cols = [c for col, _ in plan.columns for c in col.names()] + ["seed"]
     rows = []
@@ -202,7 +211,8 @@ def _worst(plan, df, rank: str, rank_v: np.ndarray, out: Path) -> list[dict[str,
         index = int(row["index"])
         entry: dict[str, Any] = {
             "index": index,
-            "status": int(row["status"]),
+            "status": str(row["status"]),
+            "passed": bool(row["passed"]),
             rank: _clean(float(rank_v[i])),
             "inputs": {c: _clean(row[c]) for c in input_cols if c in df.columns},
         }
@@ -231,101 +241,52 @@ def _worst(plan, df, rank: str, rank_v: np.ndarray, out: Path) -> list[dict[str,
 
 
 def _figures(plan, df, rank: str, rank_v: np.ndarray, out: Path) -> list[str]:
-    from matplotlib.figure import Figure
-
     made = []
     inputs = _inputs(plan)
-    status = df["status"].to_numpy()
-    if _robustness_map(plan, df, rank, rank_v, inputs, status, out / FIGURES[0], Figure):
-        made.append(FIGURES[0])
-    if _success_figure(plan, df, inputs, out / FIGURES[1], Figure):
-        made.append(FIGURES[1])
-    if _histograms(plan, df, status, out / FIGURES[2], Figure):
-        made.append(FIGURES[2])
+    failed = df["status"].to_numpy().astype(str) != FINISHED
+    for name, draw in zip(FIGURES, (_robustness_map, _pass_rate_figure, _histograms), strict=True):
+        fig = draw(plan, df, rank, rank_v, inputs, failed)
+        if fig is not None:
+            fig.savefig(out / name, dpi=110)
+            made.append(name)
     return made
 
 
-def _robustness_map(plan, df, rank, rank_v, inputs, status, path, Figure) -> bool:
+def _robustness_map(plan, df, rank, rank_v, inputs, failed):
+    from armlab.plots.sweep import new_figure, plot_heatmap, plot_metric, plot_scatter
+
     study = plan.study
     names = [c for c, _ in inputs]
-    if study.summary.map:
-        axes = list(study.summary.map)
-        for a in axes:
-            if a not in df.columns:
-                axes = names[:2]
-                break
-    else:
+    axes = list(study.summary.map or names[:2])
+    if any(a not in df.columns for a in axes):
         axes = names[:2]
     if not axes:
-        return False
+        return None
     is_grid = dict(inputs)
     agg = study.summary.aggregate
-    v = np.where(status == 0, rank_v, np.nan)
-    fig = Figure(figsize=(6.4, 4.8), layout="constrained")
-    ax = fig.add_subplot()
-    title = f"{rank} ({agg} over the other inputs)"
+    v = np.where(failed, np.nan, rank_v)
+    fig, ax = new_figure()
+    ax = ax[0, 0]
     if len(axes) == 1:
-        x = df[axes[0]].to_numpy(dtype=float)
-        ax.plot(x[status == 0], v[status == 0], "o", ms=3, alpha=0.6)
-        bad = status != 0
-        if bad.any():
-            ax.plot(
-                x[bad],
-                np.full(bad.sum(), np.nanmax(v) if np.isfinite(v).any() else 1),
-                "rx",
-                label="failed",
-            )
-            ax.legend()
-        ax.set_xlabel(axes[0])
-        ax.set_ylabel(rank)
-        ax.set_title(rank)
+        plot_metric(df[axes[0]].to_numpy(float), v, failed, xlabel=axes[0], ylabel=rank, ax=ax)
     elif all(is_grid.get(a, False) for a in axes) and all(df[a].nunique() <= 60 for a in axes):
         import pandas as pd
 
-        d = pd.DataFrame({"x": df[axes[0]], "y": df[axes[1]], "v": v, "bad": status != 0})
+        d = pd.DataFrame({"x": df[axes[0]], "y": df[axes[1]], "v": v, "bad": failed})
         g = d.groupby(["y", "x"])
         cell = g["v"].agg(agg).unstack("x")
         bad = g["bad"].sum().unstack("x")
-        xs, ys = cell.columns.to_numpy(), cell.index.to_numpy()
-        vals = cell.to_numpy(dtype=float)
-        im = ax.imshow(vals, origin="lower", aspect="auto", cmap="viridis", norm=_norm(vals))
-        fig.colorbar(im, ax=ax, label=rank)
-        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
-        ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
-        if len(xs) * len(ys) <= 150:
-            for iy in range(len(ys)):
-                for ix in range(len(xs)):
-                    nb = int(bad.to_numpy()[iy, ix])
-                    txt = "" if not np.isfinite(vals[iy, ix]) else f"{vals[iy, ix]:.3g}"
-                    if nb:
-                        txt += f"\n{nb} failed"
-                    light = np.isfinite(vals[iy, ix]) and im.norm(vals[iy, ix]) > 0.6
-                    ax.text(
-                        ix,
-                        iy,
-                        txt,
-                        ha="center",
-                        va="center",
-                        fontsize=7,
-                        color="k" if light else "w",
-                    )
-        ax.set_xlabel(axes[0])
-        ax.set_ylabel(axes[1])
-        ax.set_title(title)
+        plot_heatmap(
+            cell.columns.to_numpy(), cell.index.to_numpy(), cell.to_numpy(dtype=float),
+            bad.to_numpy(), xlabel=axes[0], ylabel=axes[1], label=rank,
+            title=f"{rank} ({agg} over the other inputs)", ax=ax,
+        )  # fmt: skip
     else:
-        x = df[axes[0]].to_numpy(dtype=float)
-        y = df[axes[1]].to_numpy(dtype=float)
-        ok = status == 0
-        sc = ax.scatter(x[ok], y[ok], c=v[ok], s=12, cmap="viridis", norm=_norm(v[ok]))
-        fig.colorbar(sc, ax=ax, label=rank)
-        if (~ok).any():
-            ax.scatter(x[~ok], y[~ok], marker="x", c="r", s=20, label="failed")
-            ax.legend()
-        ax.set_xlabel(axes[0])
-        ax.set_ylabel(axes[1])
-        ax.set_title(rank)
-    fig.savefig(path, dpi=110)
-    return True
+        plot_scatter(
+            df[axes[0]].to_numpy(float), df[axes[1]].to_numpy(float), v, failed,
+            xlabel=axes[0], ylabel=axes[1], label=rank, ax=ax,
+        )  # fmt: skip
+    return fig
 
 
 def _groups_of(df, name: str, is_grid: bool) -> tuple[list[float], list[np.ndarray]]:
@@ -343,73 +304,52 @@ def _groups_of(df, name: str, is_grid: bool) -> tuple[list[float], list[np.ndarr
     return centres, masks
 
 
-def _success_figure(plan, df, inputs, path, Figure) -> bool:
+def _pass_rate_figure(plan, df, rank, rank_v, inputs, failed):
+    from armlab.plots.sweep import new_figure, plot_pass_rate
+
     n = len(df)
     if n == 0:
-        return False
-    ok = df["success"].to_numpy()
+        return None
+    ok = df["passed"].to_numpy()
     k = int(ok.sum())
     lo, hi = wilson_interval(k, n)
     shown = inputs[:4]
-    ncol = max(1, len(shown))
-    fig = Figure(figsize=(4.0 * ncol, 3.6), layout="constrained")
-    axs = fig.subplots(1, ncol, squeeze=False)[0]
-    crit = _criterion(plan.study)
+    fig, axs = new_figure(1, max(1, len(shown)), (4.0 * max(1, len(shown)), 3.6))
     if not shown:
-        ax = axs[0]
-        ax.bar([0], [k / n], yerr=[[max(0.0, k / n - lo)], [max(0.0, hi - k / n)]], capsize=6)
-        ax.set_xticks([0], ["all runs"])
-    for ax, (name, grid) in zip(axs, shown, strict=False):
+        plot_pass_rate([], [k / n], [lo], [hi], xlabel="all runs", ax=axs[0, 0])
+    for ax, (name, grid) in zip(axs[0], shown, strict=False):
         xs, masks = _groups_of(df, name, grid)
         rate, elo, ehi = [], [], []
         for m in masks:
             nn, kk = int(m.sum()), int(ok[m].sum())
-            r = kk / nn if nn else np.nan
             a, b = wilson_interval(kk, nn)
-            rate.append(r)
-            elo.append(max(0.0, r - a) if nn else 0.0)
-            ehi.append(max(0.0, b - r) if nn else 0.0)
-        ax.errorbar(xs, rate, yerr=[elo, ehi], fmt="o-", capsize=4)
-        ax.axhspan(lo, hi, color="0.85", zorder=0, label=f"all: {k}/{n}")
-        ax.set_xlabel(name)
-        ax.legend(fontsize=8)
-    for ax in axs:
-        ax.set_ylim(-0.03, 1.03)
-        ax.set_ylabel("success rate (Wilson 95 % CI)")
-    fig.suptitle(f"success: {crit}", fontsize=9)
-    fig.savefig(path, dpi=110)
-    return True
+            rate.append(kk / nn if nn else np.nan)
+            elo.append(a)
+            ehi.append(b)
+        plot_pass_rate(xs, rate, elo, ehi, xlabel=name, overall=(lo, hi, f"all: {k}/{n}"), ax=ax)
+    fig.suptitle(f"passed: {_criterion(plan.study)}", fontsize=9)
+    return fig
 
 
-def _histograms(plan, df, status, path, Figure) -> bool:
+def _histograms(plan, df, rank, rank_v, inputs, failed):
+    from armlab.plots.sweep import new_figure, plot_histogram
+
     names = list(plan.study.summary.histograms)
     if not names or len(df) == 0:
-        return False
+        return None
     ncol = min(2, len(names))
     nrow = -(-len(names) // ncol)
-    fig = Figure(figsize=(4.6 * ncol, 3.2 * nrow), layout="constrained")
-    axs = fig.subplots(nrow, ncol, squeeze=False).ravel()
+    fig, axs = new_figure(nrow, ncol, (4.6 * ncol, 3.2 * nrow))
+    axs = axs.ravel()
     for ax, m in zip(axs, names, strict=False):
-        v = metric_values(df, m)[status == 0]
-        v = v[np.isfinite(v)]
-        if v.size:
-            nb = min(40, max(5, int(np.sqrt(v.size)) + 1))
-            if v.min() > 0 and v.max() / v.min() > 1e3:  # wide spread: log bins
-                ax.hist(v, bins=np.geomspace(v.min(), v.max(), nb + 1))
-                ax.set_xscale("log")
-            else:
-                ax.hist(v, bins=nb)
-        bound = plan.study.success.get(m)
-        if bound is not None:
-            ax.axvline(bound, color="r", ls="--", label=f"bound {bound:g}")
-            ax.legend(fontsize=8)
         joint = "" if m.endswith(("_1", "_2")) else " (max over joints)"
-        ax.set_xlabel(m + joint)
-        ax.set_ylabel("runs")
+        plot_histogram(
+            metric_values(df, m)[~failed], xlabel=m + joint,
+            bound=plan.study.success.get(m), ax=ax,
+        )  # fmt: skip
     for ax in axs[len(names) :]:
         ax.set_visible(False)
-    fig.savefig(path, dpi=110)
-    return True
+    return fig
 
 
 # --------------------------------------------------------------------------- markdown
@@ -422,7 +362,7 @@ def _fmt(x: Any) -> str:
 
 
 def _markdown(s: dict[str, Any], plan) -> str:
-    su = s["success"]
+    su = s["passed"]
     lines = [
         f"# Sweep `{s['study']}`",
         "",
@@ -430,10 +370,10 @@ def _markdown(s: dict[str, Any], plan) -> str:
         f"`{s['base']}`, armlab {s['armlab_version']}.",
         "",
         f"* runs: **{s['n_runs']}**",
+        "* runs per status (how each ended): "
+        + ", ".join(f"{k}: {v}" for k, v in s["status"].items()),
         f"* success criterion: {su['criterion']}",
-        f"* success: **{su['n_success']} / {s['n_runs']} = {100 * su['rate']:.1f} %**, "
-        f"Wilson 95 % interval [{100 * su['ci95'][0]:.1f} %, {100 * su['ci95'][1]:.1f} %]",
-        "* runs per status: " + ", ".join(f"{k}: {v}" for k, v in s["status"].items()),
+        f"* **{headline(s)}**",
         "",
         "## Metrics of the finished runs (max over joints unless _1 / _2)",
         "",
@@ -445,12 +385,16 @@ def _markdown(s: dict[str, Any], plan) -> str:
         lines.append(f"| {m} | " + " | ".join(_fmt(c) for c in cells) + " |")
     lines += ["", f"## Worst runs (by {s['rank_metric']}; failed runs first)", ""]
     if s["worst"]:
-        lines += ["| run | status | value | inputs | replay |", "|---|---|---|---|---|"]
+        lines += [
+            "| run | status | passed | value | inputs | replay |",
+            "|---|---|---|---|---|---|",
+        ]
         for w in s["worst"]:
             val = w.get(s["rank_metric"])
             inputs = ", ".join(f"{k}={_fmt(v)}" for k, v in w["inputs"].items())
             lines.append(
-                f"| {w['index']} | {w['status']} | {_fmt(val)} | {inputs} | `{w['replay']}` |"
+                f"| {w['index']} | {w['status']} | {'yes' if w['passed'] else 'no'} | "
+                f"{_fmt(val)} | {inputs} | `{w['replay']}` |"
             )
     else:
         lines.append("(none)")

@@ -31,26 +31,34 @@ from typing import Any
 
 import numpy as np
 
-from armlab.batch.study import RandomVar, Study, load_study
+from armlab.batch.build import Built, RunBuilder, section
+from armlab.batch.study import DRAW_BLOCK, RandomVar, Study, load_study
 from armlab.errors import ArmlabError, ScenarioError
 from armlab.files import atomic_write
+from armlab.sim.status import FINISHED, STATUS_TEXT
 
-__all__ = ["Plan", "ResumeError", "load_plan", "make_plan", "run_chunk", "run_sweep"]
+__all__ = [
+    "INVALID",
+    "Plan",
+    "ResumeError",
+    "load_plan",
+    "make_plan",
+    "passed_mask",
+    "run_chunk",
+    "run_sweep",
+]
 
-#: Status code of a run whose realised scenario is invalid (e.g. a normal draw of a
-#: negative mass); codes 0-2 are the loop's (success, non-finite, beyond the limits).
-INVALID = 3
-STATUS_TEXT = {
-    0: "success",
-    1: "non-finite state",
-    2: "state beyond the limits",
-    INVALID: "invalid inputs",
-}
+#: ``status`` of a row whose realised scenario is invalid (e.g. a normal draw of a negative
+#: mass): it was never simulated.  The other texts are the loop's (:mod:`armlab.sim.status`).
+INVALID = "invalid"
+#: Every ``status`` text of a sweep row, in the order the summary lists them.
+STATUSES = (*STATUS_TEXT.values(), INVALID)
 
 MANIFEST = "manifest.json"
 RUNS = "runs.parquet"
 CHUNKS = "chunks"
-FORMAT = 1
+#: Table format: 2 has text ``status`` and a ``passed`` column, and block random draws.
+FORMAT = 2
 
 
 class ResumeError(ArmlabError, ValueError):
@@ -170,6 +178,11 @@ class Plan:
         return self._builder
 
     @property
+    def shared_config(self) -> bool:
+        """Every run has the base scenario's time settings (the study varies no `sim`)."""
+        return not self.varies_sim
+
+    @property
     def n_runs(self) -> int:
         return self.study.n_runs
 
@@ -270,11 +283,13 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
         version=_version(),
         steps_per_run=int(n_ctrl * config.n_sub),
         columns=_input_columns(study),
-        varies_sim=any(_section(p) == "sim" for _, e in study.entries() for p in e.paths),
+        varies_sim=any(section(p) == "sim" for _, e in study.entries() for p in e.paths),
     )
-    plan.digest = study.digest({"base": plan.base_dict, "version": plan.version})
+    plan.digest = study.digest(
+        {"base": plan.base_dict, "version": plan.version, "format": FORMAT, "block": DRAW_BLOCK}
+    )
     builder = RunBuilder(base, study)
-    plan.fast = builder.verify(study, study.validation_indices())
+    plan.fast = builder.verify(study.validation_indices())
     plan._builder = builder
     return plan
 
@@ -288,202 +303,57 @@ def _blame(study: Study, overrides: dict[str, Any], message: str) -> str:
     return "a varied key"
 
 
-# --------------------------------------------------------------------------- builder
-
-#: Scenario sections the fast path rebuilds on its own (with the section's own model).
-_FAST_SECTIONS = frozenset({"plant", "nominal", "controller", "disturbance", "initial", "seed"})
-
-
-def _section(path: str) -> str:
-    return path.split(".", 1)[0].split("[", 1)[0]
-
-
-class RunBuilder:
-    """Builds the :class:`~armlab.sim.Run` of a run from its overrides.
-
-    The reference path is ``base.with_overrides(overrides).to_run()`` (the whole scenario
-    validated again, ~0.4 ms).  The fast path validates only the sections the overrides
-    touch, through the same pydantic section models and constructors the scenario uses
-    (``PlantSpec`` -> ``TwoLinkArm``, ``ControllerSpec`` -> the controller, ...), and
-    replaces them in the base run with ``dataclasses.replace``.  It is used only if it gives
-    the same runs as the reference path on the study's validation runs (checked by
-    :meth:`verify`), and any run it rejects is rebuilt by the reference path, so errors
-    read the same.
-    """
-
-    def __init__(self, base, study: Study) -> None:
-        self.base = base
-        self.fast = False
-        self._refs: dict[str, Any] = {}
-        sections = {_section(p) for _, e in study.entries() for p in e.paths}
-        if not sections <= _FAST_SECTIONS:
-            return
-        try:
-            from armlab.scenarios import schema
-
-            self._schema = schema
-            self._run = base.to_run()
-            self._dict = base.to_dict()
-        except Exception:  # noqa: BLE001 - no fast path; the reference path still works
-            return
-        self.fast = True
-
-    def slow(self, overrides: dict[str, Any]):
-        """``(run, sim config)`` by the reference path."""
-        sc = self.base.with_overrides(overrides) if overrides else self.base
-        return sc.to_run(), sc.sim_config()
-
-    def build(self, overrides: dict[str, Any]):
-        """``(run, sim config)`` of a run (the fast path never changes the sim settings)."""
-        if not self.fast or not overrides:
-            return self.slow(overrides)
-        try:
-            return self._fast(overrides), self.base.sim_config()
-        except Exception:  # noqa: BLE001 - let the reference path give the message
-            return self.slow(overrides)
-
-    def _fast(self, overrides: dict[str, Any]):
-        import dataclasses as dc
-
-        sch = self._schema
-        touched = {_section(p) for p in overrides}
-        data = {k: _copy(self._dict.get(k)) for k in touched}
-        data = {k: v for k, v in data.items() if v is not None}
-        for key, value in overrides.items():
-            sch._set_path(data, key, sch._plain(value), self.base.name)
-        run = self._run
-        changes: dict[str, Any] = {}
-        if "plant" in touched:
-            spec = sch.PlantSpec.model_validate(data["plant"])
-            changes["plant"] = spec.arm()
-            changes["reference"] = self._reference(spec)
-        if "nominal" in touched or "controller" in touched:
-            nominal = (
-                sch.PlantSpec.model_validate(data["nominal"]).arm()
-                if "nominal" in touched
-                else run.controller.nominal
-            )
-            if "controller" in touched:
-                spec = sch.ControllerSpec.model_validate(data["controller"])
-                if spec.type != self.base.controller.type:
-                    raise ScenarioError("controller type changed")
-                changes["controller"] = spec.controller(nominal)
-            else:
-                changes["controller"] = dc.replace(run.controller, nominal=nominal)
-        if "disturbance" in touched:
-            changes["disturbance"] = sch.DisturbanceSpec.model_validate(
-                data["disturbance"]
-            ).disturbance()
-        if "initial" in touched:
-            ini = sch.InitialSpec.model_validate(data["initial"])
-            changes["q0"] = tuple(ini.q)
-            changes["qd0"] = tuple(ini.qd)
-        if "seed" in touched:
-            seed = data["seed"]
-            if not (isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**64):
-                raise ScenarioError("bad seed")
-            changes["seed"] = seed
-        return dc.replace(run, **changes)
-
-    def _reference(self, plant_spec):
-        """The reference for a plant (references may use the arm, e.g. Cartesian paths)."""
-        key = json.dumps(plant_spec.model_dump(), sort_keys=True)
-        ref = self._refs.get(key)
-        if ref is None:
-            if len(self._refs) > 1024:
-                self._refs.clear()
-            ref = self.base.model_copy(update={"plant": plant_spec}).to_reference()
-            self._refs[key] = ref
-        return ref
-
-    def verify(self, study: Study, indices: Iterable[int]) -> bool:
-        """Use the fast path only if it equals the reference path on ``indices``."""
-        if not self.fast:
-            return False
-        for index in indices:
-            _, overrides = study.realise(index)
-            try:
-                a = self._fast(overrides)
-            except Exception:  # noqa: BLE001
-                self.fast = False
-                return False
-            if not same_run(a, self.slow(overrides)[0]):
-                self.fast = False
-                return False
-        return True
-
-
-def _copy(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {k: _copy(x) for k, x in v.items()}
-    if isinstance(v, list):
-        return [_copy(x) for x in v]
-    return v
-
-
-def same_run(a, b) -> bool:
-    """Two runs are equal field by field (references compared by their description)."""
-    import dataclasses as dc
-
-    for f in dc.fields(a):
-        x, y = getattr(a, f.name), getattr(b, f.name)
-        if f.name == "reference":
-            if repr(x.to_dict()) != repr(y.to_dict()):
-                return False
-        elif x != y:
-            return False
-    return True
-
-
 # --------------------------------------------------------------------------- chunks
 
 
-def _build(plan: Plan, start: int, stop: int):
-    """Runs of ``[start, stop)``: ``(items, positions, values, seeds, errors)``; ``items``
-    are ``(run, sim config)`` of the runs that built."""
-    builder = plan.builder()
-    runs, pos, vals, seeds, errors = [], [], [], [], []
-    for k, index in enumerate(range(start, stop)):
-        values, overrides = plan.study.realise(index)
-        vals.append(values)
-        err = ""
-        try:
-            run, config = builder.build(overrides)
-        except (ArmlabError, ValueError, TypeError) as e:
-            err = str(e) or type(e).__name__
-            seed = overrides.get("seed", plan.base.seed)
-            seeds.append(int(seed) if isinstance(seed, int) and 0 <= seed < 2**64 else 0)
-        else:
-            runs.append((run, config))
-            pos.append(k)
-            seeds.append(int(run.seed))
-        errors.append(err)
-    return runs, pos, vals, seeds, errors
+def _build(plan: Plan, start: int, stop: int) -> Built:
+    """The runs of ``[start, stop)`` (:meth:`armlab.batch.build.RunBuilder.build`)."""
+    return plan.builder().build(start, stop)
 
 
-def _simulate(plan: Plan, items: list, threads: int | None):
-    """One :func:`~armlab.sim.simulate_batch` call for ``(run, config)`` items (it groups
-    them by controller law and time settings)."""
+def _simulate(plan: Plan, runs: list, configs: list, threads: int | None):
+    """One :func:`~armlab.sim.simulate_batch` call (it groups the runs by controller law
+    and time settings)."""
     from armlab.sim import simulate_batch
 
-    runs = [r for r, _ in items]
-    configs = [c for _, c in items]
+    config = plan.config() if plan.shared_config else configs
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the sampling warning is given once, by the plan
-        return simulate_batch(runs, configs, threads=threads, warn=False)
+        return simulate_batch(runs, config, threads=threads, warn=False)
 
 
-def _table(plan: Plan, start: int, stop: int, built, result, offset: int = 0):
+def status_texts(codes: np.ndarray) -> np.ndarray:
+    """Status texts of the loop's status codes (or the texts, if given texts)."""
+    codes = np.asarray(codes)
+    if codes.dtype.kind in "UO":
+        return codes.astype(object)
+    table = np.array([STATUS_TEXT[k] for k in range(len(STATUS_TEXT))], dtype=object)
+    return table[codes.astype(np.int64)]
+
+
+def _input_arrays(plan: Plan, start: int, stop: int) -> dict[str, Any]:
+    """Per input column source (entry column or path), its values in ``[start, stop)``."""
+    inp = plan.study.inputs(start, stop)
+    out: dict[str, Any] = {}
+    for k, (_, entry) in enumerate(plan.study.entries()):
+        out.setdefault(entry.column, inp.entry_array(k))
+        for j, p in enumerate(entry.paths):
+            out.setdefault(p, inp.path_array(k, j))
+    return out
+
+
+def _table(plan: Plan, start: int, stop: int, built: Built, result, offset: int = 0):
     """The rows of chunk ``[start, stop)`` as a pyarrow Table (no metadata)."""
     import pyarrow as pa
 
-    runs, pos, vals, seeds, errors = built
     n = stop - start
     cols: dict[str, Any] = {"index": pa.array(np.arange(start, stop, dtype=np.int64))}
+    arrays = _input_arrays(plan, start, stop)
     for col, src in plan.columns:
-        raw = [v[src] for v in vals]
+        raw = arrays[src]
         if col.kind == "int":
-            cols[col.name] = pa.array(np.asarray(raw, dtype=np.int64))
+            arr = np.asarray(raw)
+            cols[col.name] = pa.array(arr if arr.dtype.kind in "iu" else arr.astype(np.int64))
         elif col.kind == "float":
             cols[col.name] = pa.array(np.asarray(raw, dtype=np.float64))
         elif col.kind == "vector":
@@ -491,33 +361,34 @@ def _table(plan: Plan, start: int, stop: int, built, result, offset: int = 0):
             for k, name in enumerate(col.names()):
                 cols[name] = pa.array(arr[:, k])
         elif col.kind == "str":
-            cols[col.name] = pa.array(raw, pa.string())
+            cols[col.name] = pa.array(list(raw), pa.string())
         else:
             cols[col.name] = pa.array([json.dumps(x, sort_keys=True) for x in raw], pa.string())
-    cols["seed"] = pa.array(np.asarray(seeds, dtype=np.uint64))
-    status = np.full(n, INVALID, dtype=np.int8)
+    cols["seed"] = pa.array(built.seeds)
+    status = np.full(n, INVALID, dtype=object)
     fail_time = np.full(n, np.nan)
     metrics = {m: np.full(n, np.nan) for m in _metric_columns()}
-    if pos:
-        p = np.asarray(pos)
-        sl = slice(offset, offset + len(pos))
-        status[p] = result.status[sl]
+    if built.pos.size:
+        p = built.pos
+        sl = slice(offset, offset + p.size)
+        status[p] = status_texts(result.status[sl])
         fail_time[p] = result.fail_time[sl]
         for name, arr in result.metrics.items():
             metrics[f"{name}_1"][p] = arr[sl, 0]
             metrics[f"{name}_2"][p] = arr[sl, 1]
     for name, arr in metrics.items():
         cols[name] = pa.array(arr)
-    cols["status"] = pa.array(status)
+    cols["status"] = pa.array(status.tolist(), pa.string())
     cols["fail_time"] = pa.array(fail_time)
-    cols["success"] = pa.array(success_mask(plan.study, metrics, status))
-    cols["error"] = pa.array(errors, pa.string())
+    cols["passed"] = pa.array(passed_mask(plan.study, metrics, status))
+    cols["error"] = pa.array(built.errors, pa.string())
     return pa.table(cols)
 
 
-def success_mask(study: Study, metrics: dict[str, np.ndarray], status: np.ndarray) -> np.ndarray:
-    """Runs that finished (status 0) with every ``[success]`` metric below its bound."""
-    ok = np.asarray(status) == 0
+def passed_mask(study: Study, metrics: dict[str, np.ndarray], status: np.ndarray) -> np.ndarray:
+    """Runs that meet the study's success criterion: finished, with every ``[success]``
+    metric strictly below its bound (on both joints, or the one named by ``_1`` / ``_2``)."""
+    ok = np.asarray(status) == FINISHED
     with np.errstate(invalid="ignore"):
         for name, bound in study.success.items():
             joints = [name] if name.endswith(("_1", "_2")) else [f"{name}_1", f"{name}_2"]
@@ -528,22 +399,20 @@ def success_mask(study: Study, metrics: dict[str, np.ndarray], status: np.ndarra
 
 def run_chunk(plan: Plan, chunk: int, threads: int | None = None):
     """Simulate chunk number ``chunk`` and return its rows (a pyarrow Table)."""
-    start, stop = plan.study.chunk_bounds(chunk)
-    built = _build(plan, start, stop)
-    result = _simulate(plan, built[0], threads) if built[0] else None
-    return _table(plan, start, stop, built, result)
+    return run_chunks(plan, [chunk], threads)[0]
 
 
 def run_chunks(plan: Plan, chunks: Sequence[int], threads: int | None = None) -> list:
     """Simulate several chunks in one batch (to fill every thread); a Table per chunk."""
     bounds = [plan.study.chunk_bounds(c) for c in chunks]
     builts = [_build(plan, a, b) for a, b in bounds]
-    all_runs = [r for b in builts for r in b[0]]
-    result = _simulate(plan, all_runs, threads) if all_runs else None
+    runs = [r for b in builts for r in b.runs]
+    configs = [c for b in builts for c in b.configs]
+    result = _simulate(plan, runs, configs, threads) if runs else None
     out, offset = [], 0
     for (a, b), built in zip(bounds, builts, strict=True):
         out.append(_table(plan, a, b, built, result, offset))
-        offset += len(built[0])
+        offset += len(built.runs)
     return out
 
 
@@ -584,14 +453,25 @@ def _chunk_ok(plan: Plan, path: Path, chunk: int) -> bool:
     )
 
 
-def _prepare_out(plan: Plan, out: Path, resume: bool) -> list[int]:
-    """Create / check ``out`` and return the chunks still to run."""
-    out.mkdir(parents=True, exist_ok=True)
-    (out / CHUNKS).mkdir(exist_ok=True)
-    for tmp in (out / CHUNKS).glob(".chunk_*.tmp*"):  # left by a killed writer
-        tmp.unlink(missing_ok=True)
+def check_out(plan: Plan, out: Path, resume: bool) -> None:
+    """Check that the sweep can use folder ``out``, touching nothing.
+
+    Raises
+    ------
+    ResumeError
+        ``out`` is a file, is not writable, holds another sweep, holds this one without
+        ``resume``, or holds chunk files without a manifest.
+    """
+    if out.exists() and not out.is_dir():
+        raise ResumeError(f"--out {out}: exists and is not a folder")
+    parent = out
+    while not parent.exists():  # the nearest existing folder must let us create `out`
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ResumeError(f"--out {out}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ResumeError(f"--out {out}: cannot write in {parent} (permission denied)")
     man_path = out / MANIFEST
-    existing = sorted((out / CHUNKS).glob("chunk_*.parquet"))
     if man_path.exists():
         if not resume:
             raise ResumeError(
@@ -606,17 +486,38 @@ def _prepare_out(plan: Plan, out: Path, resume: bool) -> list[int]:
             why = ""
             if man.get("armlab_version") != plan.version:
                 why = f" (written by armlab {man.get('armlab_version')}, this is {plan.version})"
+            elif man.get("format") != FORMAT:
+                why = f" (table format {man.get('format')}, this is {FORMAT})"
             raise ResumeError(
                 f"cannot resume {out}: it holds a sweep of another study (study hash "
                 f"{str(man.get('study_hash'))[:12]}, this study {plan.digest[:12]}){why}; the "
                 "study file, its base scenario or armlab changed. Restore them, or use a "
                 "new --out folder"
             )
-    elif existing:
+    elif (out / CHUNKS).is_dir() and any((out / CHUNKS).glob("chunk_*.parquet")):
         raise ResumeError(
             f"{out / CHUNKS} holds chunk files but no {MANIFEST}: not a sweep folder this "
             "can resume; choose an empty --out folder"
         )
+
+
+def _pending(plan: Plan, out: Path) -> list[int]:
+    """Chunks of ``out`` still to run (missing or not this sweep's), touching nothing."""
+    return [
+        c
+        for c in range(plan.n_chunks)
+        if not (chunk_path(out, c).exists() and _chunk_ok(plan, chunk_path(out, c), c))
+    ]
+
+
+def _prepare_out(plan: Plan, out: Path, resume: bool) -> list[int]:
+    """Create ``out`` (checked by :func:`check_out`), write the manifest and return the
+    chunks still to run."""
+    check_out(plan, out, resume)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / CHUNKS).mkdir(exist_ok=True)
+    for tmp in (out / CHUNKS).glob(".chunk_*.tmp*"):  # left by a killed writer
+        tmp.unlink(missing_ok=True)
     manifest = {
         "format": FORMAT,
         "armlab_version": plan.version,
@@ -629,7 +530,7 @@ def _prepare_out(plan: Plan, out: Path, resume: bool) -> list[int]:
         "steps_per_run": plan.steps_per_run,
         "study_toml": plan.study_text,
     }
-    write_text_atomic(man_path, json.dumps(manifest, indent=2) + "\n")
+    write_text_atomic(out / MANIFEST, json.dumps(manifest, indent=2) + "\n")
     todo = []
     for c in range(plan.n_chunks):
         p = chunk_path(out, c)
@@ -756,7 +657,7 @@ def _sampling_warning(plan: Plan) -> str | None:
             if index is None:
                 run, config = plan.base.to_run(), plan.config()
             else:
-                run, config = builder.build(plan.study.realise(index)[1])
+                run, config = builder.slow(plan.study.realise(index)[1])
         except (ArmlabError, ValueError, TypeError):  # pragma: no cover - checked by the plan
             continue
         msg = run.controller.sampling_warning(config.period)
@@ -775,6 +676,7 @@ def run_sweep(
     progress: bool = True,
     threads: int | None = None,
     on_chunk: Callable[[int], None] | None = None,
+    connect_timeout: float = 10.0,
 ) -> Path:
     """Run the study file ``study`` into folder ``out``; return ``out / "runs.parquet"``.
 
@@ -797,13 +699,20 @@ def run_sweep(
         numba threads of an in-process sweep (default: all cores).
     on_chunk : callable, optional
         Called with each chunk number once its file is written (for tools and tests).
+    connect_timeout : float
+        Seconds to wait for the ``scheduler`` (s).
 
     Raises
     ------
     ScenarioError
-        The study is invalid (raised before any run starts).
+        The study is invalid.
     ResumeError
-        ``out`` holds another sweep, or holds one and ``resume`` is false.
+        ``out`` is not a folder this sweep can use: it holds another sweep, or holds this
+        one and ``resume`` is false.
+    SchedulerError
+        The scheduler cannot be reached.
+
+    All three are raised before anything is written: no folder, manifest or run.
     """
     if workers is not None and scheduler is not None:
         raise ScenarioError("give either `workers` or `scheduler`, not both")
@@ -811,35 +720,48 @@ def run_sweep(
         raise ScenarioError(f"`workers` must be >= 1, got {workers}")
     study_path = Path(study)
     out = Path(out)
+    # every check before the first side effect: the study, its runs, the output folder
+    # and the scheduler are known to be good before a folder or manifest is written
     st, text = load_study(study_path)
     plan = make_plan(st, text, study_path)
-    msg = _sampling_warning(plan)
-    if msg:
-        from armlab.errors import SamplingWarning
+    check_out(plan, out, resume)
+    todo = _pending(plan, out)
+    session = None
+    if todo and (workers is not None or scheduler is not None):
+        from armlab.batch.dask_backend import connect
 
-        warnings.warn(msg, SamplingWarning, stacklevel=2)
-    todo = _prepare_out(plan, out, resume)
-    done = plan.n_runs - sum(b - a for a, b in map(st.chunk_bounds, todo))
-    bar = _Progress(plan, done, progress)
-    t0 = time.perf_counter()
-
-    def saved(chunk: int, table) -> None:
-        _save_chunk(plan, out, chunk, table)
-        bar.advance(table.num_rows)
-        if on_chunk is not None:
-            on_chunk(chunk)
-
+        session = connect(workers=workers, scheduler=scheduler, timeout=connect_timeout)
     try:
-        if todo and (workers is not None or scheduler is not None):
-            from armlab.batch.dask_backend import run_dask
+        msg = _sampling_warning(plan)
+        if msg:
+            from armlab.errors import SamplingWarning
 
-            run_dask(plan, todo, saved, workers=workers, scheduler=scheduler)
-        elif todo:
-            for group in _groups(plan, todo, threads):
-                for c, t in zip(group, run_chunks(plan, group, threads), strict=True):
-                    saved(c, t)
+            warnings.warn(msg, SamplingWarning, stacklevel=2)
+        todo = _prepare_out(plan, out, resume)
+        done = plan.n_runs - sum(b - a for a, b in map(st.chunk_bounds, todo))
+        bar = _Progress(plan, done, progress)
+        t0 = time.perf_counter()
+
+        def saved(chunk: int, table) -> None:
+            _save_chunk(plan, out, chunk, table)
+            bar.advance(table.num_rows)
+            if on_chunk is not None:
+                on_chunk(chunk)
+
+        try:
+            if todo and session is not None:
+                from armlab.batch.dask_backend import run_dask
+
+                run_dask(plan, todo, saved, session)
+            elif todo:
+                for group in _groups(plan, todo, threads):
+                    for c, t in zip(group, run_chunks(plan, group, threads), strict=True):
+                        saved(c, t)
+        finally:
+            bar.close()
     finally:
-        bar.close()
+        if session is not None:
+            session.close()
     _, rps, sps = bar.rates()
     table = combine(plan, out)
     from armlab.batch.summary import write_summary
@@ -864,14 +786,14 @@ def run_sweep(
 def _print_summary(summary: dict[str, Any], out: Path) -> None:
     from rich.console import Console
 
+    from armlab.batch.summary import headline
+
     c = Console()
-    s = summary["success"]
     tp = summary["throughput"]
-    c.print(
-        f"[bold]{summary['n_runs']}[/] runs: success {s['n_success']}/{summary['n_runs']} = "
-        f"{100 * s['rate']:.1f} % (95 % CI {100 * s['ci95'][0]:.1f} - "
-        f"{100 * s['ci95'][1]:.1f} %), criterion: {s['criterion']}"
-    )
+    counts = ", ".join(f"{k}: {v}" for k, v in summary["status"].items() if v)
+    c.print(f"[bold]{summary['n_runs']}[/] runs ({counts})", soft_wrap=True)
+    c.print(headline(summary), soft_wrap=True)
+    c.print(f"criterion: {summary['passed']['criterion']}", soft_wrap=True)
     if tp["runs_this_session"]:
         c.print(
             f"throughput: {tp['runs_per_s']:,.1f} runs/s, {tp['arm_steps_per_s']:,.3g} "
