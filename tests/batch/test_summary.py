@@ -71,7 +71,7 @@ def test_summary_of_every_shape(tmp_path, top, tables, figures):
         assert (tmp_path / "out" / f).is_file()
     p = s["passed"]
     assert 0 <= p["ci95"][0] <= p["rate"] <= p["ci95"][1] <= 1
-    assert "Wilson 95 %" in (tmp_path / "out" / "summary.md").read_text()
+    assert "95 % Wilson interval" in (tmp_path / "out" / "summary.md").read_text()
 
 
 def test_figure_functions_draw_into_a_given_axes():

@@ -82,7 +82,7 @@ def test_summary_files(reference_sweep):
     assert s["passed"]["ci95"] == pytest.approx([lo, hi])
     assert "max_error_after < 0.05" in s["passed"]["criterion"]
     md = (out / "summary.md").read_text()
-    assert "Wilson 95 %" in md and "armlab simulate" in md
+    assert "95 % Wilson interval" in md and "armlab simulate" in md
     for f in ("robustness_map.png", "success_rate.png", "histograms.png"):
         assert (out / f).stat().st_size > 1000, f
         assert f in s["figures"]
@@ -137,23 +137,28 @@ def test_every_run_replays_from_the_folder(reference_sweep):
     assert_rows_replay_alone(out, table)
 
 
-def test_status_and_passed_are_separate(reference_sweep):
+def test_status_and_passed_are_separate(tmp_path, reference_sweep):
     """`status` is how a run ended, `passed` the criterion; the summary counts both."""
-    study, out, table = reference_sweep
-    st, _ = load_study(study)
-    status = np.array(table.column("status").to_pylist())
-    passed = table.column("passed").to_numpy()
-    err = np.maximum(
-        table.column("max_error_after_1").to_numpy(), table.column("max_error_after_2").to_numpy()
-    )
-    np.testing.assert_array_equal(passed, (status == "finished") & (err < 0.05))
-    assert (status == "finished").sum() > passed.sum() > 0  # finished but not passed exists
-    s = json.loads((out / "summary.json").read_text())
-    assert s["n_finished"] == int((status == "finished").sum())
-    assert s["status"]["finished"] == s["n_finished"]
-    assert sum(s["status"].values()) == 12
     from armlab.batch.summary import headline
 
+    _, _, ref = reference_sweep
+    err = np.maximum(
+        ref.column("max_error_after_1").to_numpy(), ref.column("max_error_after_2").to_numpy()
+    )
+    bound = float(np.median(err))  # about half the runs pass
+    study = write_study(
+        tmp_path, SMALL.replace("max_error_after = 0.05", f"max_error_after = {bound!r}")
+    )
+    out = tmp_path / "out"
+    table = read_rows(run_sweep(study, out, progress=False))
+    status = np.array(table.column("status").to_pylist())
+    passed = table.column("passed").to_numpy()
+    np.testing.assert_array_equal(passed, (status == "finished") & (err < bound))
+    assert (status == "finished").sum() > passed.sum() > 0  # finished but not passed exists
+    s = json.loads((out / "summary.json").read_text())
+    assert s["n_finished"] == int((status == "finished").sum()) == s["status"]["finished"]
+    assert sum(s["status"].values()) == 12
+    assert s["passed"]["n_passed"] == int(passed.sum())
     line = headline(s)
     assert line.startswith(f"finished: {s['n_finished']}, passed: {int(passed.sum())} of 12 (")
     assert line in (out / "summary.md").read_text()
