@@ -330,12 +330,21 @@ class SummaryOptions(_Model):
         return self
 
 
+def did_you_mean(word: str, choices: Sequence[str]) -> str:
+    """``" (did you mean 'x'?)"`` for the closest of ``choices``, or ``""``."""
+    import difflib
+
+    close = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
 def check_metric_name(m: str) -> str:
     base = m[:-2] if m.endswith(("_1", "_2")) else m
     if base not in METRIC_NAMES:
+        hint = did_you_mean(m, [*METRIC_NAMES, *(f"{x}_{j}" for x in METRIC_NAMES for j in (1, 2))])
         raise ValueError(
-            f"unknown metric {m!r}; allowed: {', '.join(METRIC_NAMES)} (max over joints), "
-            f"or one of them with _1 / _2 for one joint"
+            f"unknown metric {m!r}{hint}; allowed: {', '.join(METRIC_NAMES)} (max over "
+            f"joints), or one of them with _1 / _2 for one joint"
         )
     return m
 
@@ -601,13 +610,34 @@ def _loc(loc: Sequence[Any]) -> str:
     return out
 
 
+def _keys_at(loc: Sequence[Any]) -> list[str]:
+    """Keys of the study table at ``loc`` (e.g. ``("grid", 2)`` -> a grid axis' keys)."""
+    import types
+    import typing
+
+    model: Any = Study
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        field = getattr(model, "model_fields", {}).get(part)
+        if field is None:
+            return []
+        ann = field.annotation
+        while typing.get_origin(ann) in (list, typing.Union, types.UnionType):
+            args = [a for a in typing.get_args(ann) if a is not type(None)]
+            ann = args[0] if args else None
+        model = ann
+    return list(getattr(model, "model_fields", {}))
+
+
 def _error_message(err: ValidationError, source: str) -> str:
     lines = []
     for e in err.errors(include_url=False):
         where = _loc(e["loc"])
         msg = e["msg"].removeprefix("Value error, ")
         if e["type"] == "extra_forbidden":
-            msg = "unknown key (not part of the study format; see docs/sweeps.md)"
+            hint = did_you_mean(e["loc"][-1], _keys_at(e["loc"][:-1])) if e["loc"] else ""
+            msg = f"unknown key{hint} (not part of the study format; see docs/sweeps.md)"
         elif e["type"] == "missing":
             msg = "required key is missing"
         lines.append(f"`{where}`: {msg}" if where else msg)

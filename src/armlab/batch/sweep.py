@@ -252,6 +252,7 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
     """
     study_dir = Path(study_path).parent if study_path != "<study>" else Path.cwd()
     src = f"invalid study {str(study_path)!r}"
+    _check_controller_names(study, src)
     try:
         base0 = _load_base(study, study_dir)
     except ScenarioError as e:
@@ -292,6 +293,24 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
     plan.fast = builder.verify(study.validation_indices())
     plan._builder = builder
     return plan
+
+
+def _check_controller_names(study: Study, src: str) -> None:
+    """Controller names in `overrides` and grid values are registered (with a hint)."""
+    from armlab.batch.study import did_you_mean
+    from armlab.control import available
+
+    names = list(available())
+    given = [("overrides", study.overrides.get("controller.type"))]
+    for where, entry in study.entries():
+        if "controller.type" in entry.paths and hasattr(entry, "axis_values"):
+            given += [(where, v) for v in entry.axis_values()]
+    for where, name in given:
+        if name is not None and name not in names:
+            raise ScenarioError(
+                f"{src}: `{where}` (path 'controller.type'): unknown controller {name!r}"
+                f"{did_you_mean(name, names)}; allowed: {', '.join(names)}"
+            )
 
 
 def _blame(study: Study, overrides: dict[str, Any], message: str) -> str:
