@@ -26,6 +26,8 @@ so that errors read the same as ``armlab simulate`` would give.
 from __future__ import annotations
 
 import dataclasses as dc
+import functools
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -244,12 +246,33 @@ class RunBuilder:
         memo = self._memo[group] if grid_only else {}
         if len(memo) > _MEMO_MAX:
             memo.clear()
+        secs = GROUPS[group]
+        ng = len(self.study.grid)
+        # random entries: the values straight from the draws (plain numbers or lists)
+        drawn = [
+            (p, inp.path_array(k, j))
+            for k in ks
+            if k >= ng
+            for j, p in enumerate(self.study.entries()[k][1].paths)
+            if section(p) in secs
+        ]
+        grid_ks = [k for k in ks if k < ng]
+        per_value: dict[tuple[int, int], dict[str, Any]] = {}  # (entry, axis position)
         objs = []
         for key, i in zip(keys, first, strict=True):
             obj = memo.get(key)
             if obj is None:
+                i = int(i)
+                overrides: dict[str, Any] = {}
+                for k in grid_ks:
+                    c = (k, int(inp.codes[k][i]))
+                    if c not in per_value:
+                        per_value[c] = self._overrides([k], inp, i, secs)
+                    overrides.update(per_value[c])
+                for p, arr in drawn:
+                    overrides[p] = _plain(arr[i])
                 try:
-                    obj = self._make(group, self._overrides(ks, inp, int(i), GROUPS[group]))
+                    obj = self._make(group, overrides)
                 except Exception as e:  # noqa: BLE001 - the reference path gives the message
                     obj = e
                 memo[key] = obj
@@ -257,12 +280,13 @@ class RunBuilder:
         return objs, np.asarray(inverse, dtype=np.int64).reshape(-1)
 
     def _overrides(self, ks: list[int], inp: Inputs, i: int, secs: frozenset[str]):
+        """The overrides of grid entries ``ks`` for run ``start + i`` (their own values)."""
         out: dict[str, Any] = {}
         for k in ks:
             entry = self.study.entries()[k][1]
             for p, v in entry.assign(inp.entry_value(k, i)).items():
                 if section(p) in secs:
-                    out[p] = v
+                    out[p] = self._schema._plain(v)
         return out
 
     def _make(self, group: str, overrides: dict[str, Any]) -> Any:
@@ -274,12 +298,12 @@ class RunBuilder:
         random draws are numbers by construction.
         """
         sch = self._schema
-        data = {s: _copy(self._dict[s]) for s in GROUPS[group] if s in self._dict}
+        data = {s: self._dict[s] for s in GROUPS[group] if s in self._dict}
         new_type = overrides.get("controller.type")
         if new_type is not None and new_type != self.base.controller.type:
             data["controller"] = {"type": new_type}  # as Scenario.with_overrides
         for key, value in overrides.items():
-            sch._set_path(data, key, sch._plain(value), self.base.name)
+            data = _with(data, _parts(key), value)
         if group == "plant":
             arm = _arm(data["plant"])
             if not self._cartesian:
@@ -351,14 +375,17 @@ def _arm(table: dict[str, Any]):
     """The :class:`~armlab.model.TwoLinkArm` of a plant table (it checks its values)."""
     from armlab.model import TwoLinkArm
 
-    known = {f.name for f in dc.fields(TwoLinkArm)}
-    extra = set(table) - known
+    extra = set(table) - _arm_fields()
     if extra:
         raise ScenarioError(f"unknown plant key {sorted(extra)[0]!r}")
-    for k, v in table.items():
-        if v is not None and not _is_float(v):
-            raise ScenarioError(f"plant key {k!r} must be a number, got {v!r}")
     return TwoLinkArm(**table)
+
+
+@functools.lru_cache(maxsize=1)
+def _arm_fields() -> frozenset[str]:
+    from armlab.model import TwoLinkArm
+
+    return frozenset(f.name for f in dc.fields(TwoLinkArm))
 
 
 def _unique_codes(codes: np.ndarray):
@@ -371,12 +398,47 @@ def _seed_or_zero(seed: Any) -> int:
     return int(seed) if isinstance(seed, int) and 0 <= seed < 2**64 else 0
 
 
-def _copy(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {k: _copy(x) for k, x in v.items()}
-    if isinstance(v, list):
-        return [_copy(x) for x in v]
-    return v
+_SEGMENT = re.compile(r"([A-Za-z_]\w*)((?:\[\d+\])*)")
+_INDEX = re.compile(r"\[(\d+)\]")
+
+
+@functools.lru_cache(maxsize=1024)
+def _parts(key: str) -> tuple[str | int, ...]:
+    """``'initial.q[0]'`` -> ``('initial', 'q', 0)`` (the grammar of scenario key paths)."""
+    parts: list[str | int] = []
+    for seg in key.split("."):
+        if seg.isdigit():
+            parts.append(int(seg))
+            continue
+        m = _SEGMENT.fullmatch(seg)
+        if not m:
+            raise ScenarioError(f"override key {key!r}: bad segment {seg!r}")
+        parts.append(m.group(1))
+        parts.extend(int(x) for x in _INDEX.findall(m.group(2)))
+    return tuple(parts)
+
+
+def _with(node: Any, parts: tuple[str | int, ...], value: Any) -> Any:
+    """A copy of ``node`` with ``value`` at ``parts``, sharing what it does not change."""
+    if not parts:
+        return value
+    head, rest = parts[0], parts[1:]
+    if isinstance(node, dict) and isinstance(head, str):
+        new = dict(node)
+        new[head] = _with(node.get(head, {}), rest, value)
+        return new
+    if isinstance(node, list) and isinstance(head, int) and -len(node) <= head < len(node):
+        new_list = list(node)
+        new_list[head] = _with(node[head], rest, value)
+        return new_list
+    raise ScenarioError(f"cannot set {head!r} in {node!r}")
+
+
+def _plain(x: Any) -> Any:
+    """A drawn value as a plain Python value (float, int or list of floats)."""
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    return x.item() if isinstance(x, np.generic) else x
 
 
 def same_run(a, b) -> bool:
