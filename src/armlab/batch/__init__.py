@@ -6,9 +6,12 @@ PosixPath('out/runs.parquet')
 
 * :mod:`armlab.batch.study` -- the study file (base scenario, grid axes, random inputs,
   success bounds), validated before any run starts;
-* :mod:`armlab.batch.sweep` -- planning, chunks, in-process execution, resume;
+* :mod:`armlab.batch.build` -- a chunk's runs from its input columns, one object per
+  distinct value shared by the runs that have it;
+* :mod:`armlab.batch.sweep` -- planning, checks, chunks, in-process execution, resume;
 * :mod:`armlab.batch.dask_backend` -- chunks as Dask tasks (``--workers`` / ``--scheduler``);
-* :mod:`armlab.batch.summary` -- success rate (Wilson interval), figures, worst runs.
+* :mod:`armlab.batch.summary` -- runs per status, pass rate (Wilson interval), worst runs,
+  and the figures (drawn by :mod:`armlab.plots.sweep`).
 
 The study format is documented in ``docs/sweeps.md``; an example ships as
 ``armlab/batch/examples/mass_disturbance.toml`` (:func:`example_path`).
