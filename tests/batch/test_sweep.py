@@ -137,6 +137,19 @@ def test_every_run_replays_from_the_folder(reference_sweep):
     assert_rows_replay_alone(out, table)
 
 
+def test_a_folder_of_another_table_format_is_not_replayed(tmp_path, reference_sweep):
+    """A sweep written with per-run draws (format 1) would replay other inputs: refused."""
+    from armlab.batch import load_plan
+
+    _, ref_out, _ = reference_sweep
+    out = tmp_path / "old"
+    shutil.copytree(ref_out, out)
+    man = json.loads((out / "manifest.json").read_text())
+    (out / "manifest.json").write_text(json.dumps({**man, "format": 1}))
+    with pytest.raises(ResumeError, match="table format 1"):
+        load_plan(out)
+
+
 def test_status_and_passed_are_separate(tmp_path, reference_sweep):
     """`status` is how a run ended, `passed` the criterion; the summary counts both."""
     from armlab.batch.summary import headline

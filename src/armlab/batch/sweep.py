@@ -838,5 +838,11 @@ def load_plan(out: Path) -> Plan:
         man = json.loads((Path(out) / MANIFEST).read_text(encoding="utf-8"))
     except (OSError, ValueError) as e:
         raise ResumeError(f"{out} is not a sweep folder ({MANIFEST}: {e})") from None
+    if man.get("format") != FORMAT:
+        raise ResumeError(
+            f"{out} holds a sweep of table format {man.get('format')} (armlab "
+            f"{man.get('armlab_version')}); this armlab draws and reads format {FORMAT}, so "
+            "its runs would not be the rows of that table: replay them with that armlab"
+        )
     st = parse_study(tomllib.loads(man["study_toml"]), repr(man["study_file"]))
     return make_plan(st, man["study_toml"], man["study_file"])
