@@ -59,4 +59,4 @@ def check_finite_positive(name: str, value: float, *, allow_zero: bool = False) 
 
 
 class SamplingWarning(UserWarning):
-    """The control period is too long for the controller's gains (SPEC section 3)."""
+    """The control period is too long for the controller's gains (docs/model.md section 4)."""

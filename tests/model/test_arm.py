@@ -120,8 +120,8 @@ def test_dynamics_match_lagrangian_derivation(lagrange, arm):
         )
 
 
-def test_thesis_matrices_match_spec():
-    """The tip-mass model is exactly SPEC section 1 (thesis 3.20 with erratum 1)."""
+def test_thesis_matrices_match_the_model_page():
+    """The tip-mass model is exactly docs/model.md section 1 (thesis 3.20 with erratum 1)."""
     m1, m2, l1, l2, g = 0.7, 0.5, 1.0, 0.8, 9.8
     q = np.array([0.3, -1.1])
     qd = np.array([0.7, -0.4])

@@ -36,7 +36,7 @@ def test_each_builtin_loads_and_round_trips(name):
     assert sc.name == name
     assert sc.description
     assert sc.sim.control_rate == 1e4 and sc.sim.dt == 1e-4
-    assert "thesis" in builtin_text(name).lower() or "SPEC" in builtin_text(name)
+    assert "thesis" in builtin_text(name).lower() or "docs/model.md" in builtin_text(name)
     again = parse_scenario(sc.to_toml())
     assert again == sc
     run = sc.to_run()

@@ -2,7 +2,7 @@
 
 It shares nothing with :mod:`armlab.sim.loop` but the model class: dynamics through
 ``TwoLinkArm.forward_dynamics`` (NumPy), libm sin/cos, the thesis SMC written out again
-from SPEC section 2, and its own RK4 with zero-order hold.
+from docs/model.md section 2, and its own RK4 with zero-order hold.
 """
 
 from __future__ import annotations

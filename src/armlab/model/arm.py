@@ -5,7 +5,7 @@ anywhere along the link, a rotary inertia about it, a point payload at the tip a
 friction. Gravity ``g`` acts along ``-y``; ``q1`` is the angle of link 1 from the ``+x``
 axis and ``q2`` the angle of link 2 relative to link 1.
 
-The manipulator equation (thesis eq. 3.20, corrected per SPEC errata 1 and 9)::
+The manipulator equation (thesis eq. 3.20, corrected per docs/model.md errata 1 and 9)::
 
     M(q) qdd + C(q, qd) qd + G(q) + F(qd) = tau + d
 
@@ -24,7 +24,7 @@ with the lumped parameters (``mp`` = payload)::
 
 ``C`` is built from the Christoffel symbols of ``M``, so ``Mdot - 2 C`` is skew-symmetric.
 For the thesis model (``lc_i = l_i``, ``I_i = 0``, no payload) these are exactly the
-matrices of SPEC section 1.
+matrices of docs/model.md section 1.
 
 Array conventions: every method accepts arrays with any leading batch dimensions; joint
 vectors have the joint axis last, of length 2 (``q[..., 0]`` is q1 in rad). Inputs
@@ -282,7 +282,7 @@ class TwoLinkArm:
     # ------------------------------------------------------------------ dynamics
 
     def mass_matrix(self, q: ArrayLike) -> FloatArray:
-        """Inertia matrix ``M(q)`` (thesis eq. 3.20, SPEC erratum 1).
+        """Inertia matrix ``M(q)`` (thesis eq. 3.20, docs/model.md erratum 1).
 
         Parameters
         ----------

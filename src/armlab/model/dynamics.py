@@ -8,7 +8,7 @@ The plant of one arm is the row of 9 lumped numbers ``PLANT_FIELDS`` (see
     G    = [g1 cos q1 + g2 cos(q1 + q2),  g2 cos(q1 + q2)]     (g1 = g p4, g2 = g p5)
     F    = b qd + fc sign(qd)
 
-which is thesis eq. 3.20 with the corrections of SPEC errata 1 and 9, generalised to links
+which is thesis eq. 3.20 with the corrections of docs/model.md errata 1 and 9, generalised to links
 with centre-of-mass offsets, inertias and a tip payload.
 """
 

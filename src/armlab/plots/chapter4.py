@@ -8,7 +8,7 @@ inside the drawing functions only, and figures are built with
 change the user's backend, are not kept alive by pyplot's figure registry, and save to
 PNG headless.
 
-The examples (SPEC section 3, chapter-4 paragraph; errata 3, 5, 7):
+The examples (docs/model.md section 5; errata 3, 5, 7):
 
 * fig. 4.1: the double integrator ``xdd = u`` under ``u = -k x`` (default ``k = 2``
   1/s^2) keeps ``xdot^2 + k x^2 = c`` constant (erratum 7): closed ellipses, no
@@ -19,7 +19,7 @@ The examples (SPEC section 3, chapter-4 paragraph; errata 3, 5, 7):
   x-axis at ``x0`` the ``k1`` arc reaches the xdot-axis at ``sqrt(k1) x0`` and the ``k2`` arc
   the x-axis again at ``sqrt(k1 / k2) x0``: the radius shrinks by ``sqrt(k1 / k2)`` (0.5 by
   default) between successive x-axis crossings.
-* figs. 4.3 / 4.4: the per-joint error dynamics of the thesis controller (SPEC section 2)
+* figs. 4.3 / 4.4: the per-joint error dynamics of the thesis controller (docs/model.md section 2)
   with an exact nominal model, in acceleration units: ``edd = -lambda edot - K sign(s)``,
   ``s = edot + lambda e``, hence ``sdot = -K sign(s)``.  The state reaches the sliding
   line ``edot = -lambda e`` at ``t_r = |s(0)| / K`` exactly, then slides along it

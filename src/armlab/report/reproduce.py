@@ -1,13 +1,13 @@
 """``armlab reproduce``: every thesis figure and claim, with numbers and a verdict.
 
-:func:`reproduce` runs the seven thesis cases of SPEC section 3 (20 s, 10 kHz control),
+:func:`reproduce` runs the seven thesis cases of docs/model.md section 3 (20 s, 10 kHz control),
 plus three runs that the claims need for comparison (disturbance sets 1 and 2 at a 1 kHz
 control rate, and the parametric case with the nominal plant), and writes to a folder:
 
 * ``fig6_05.png`` ... ``fig6_20.png`` -- one figure per thesis figure 6.5-6.20;
 * ``fig4_1.png`` ... ``fig4_6.png`` -- the chapter 4 illustrations
   (:mod:`armlab.plots.chapter4`);
-* ``fig_sampling_rate.png`` -- torque at 1 kHz against 10 kHz (SPEC section 3);
+* ``fig_sampling_rate.png`` -- torque at 1 kHz against 10 kHz (docs/model.md section 4);
 * ``metrics.csv`` -- one row per run, the columns of :func:`armlab.metrics.flatten`;
 * ``report.md`` -- each thesis claim beside the figures that show it, the numbers that
   check it and a PASS/FAIL verdict against the bounds of :data:`BOUNDS`.
@@ -384,8 +384,8 @@ def _sampling_figure(runs: dict[str, RunOutput]):
             ax.legend(fontsize="x-small", loc="upper right")
             ax.set_xlabel("time $t$ (s)")
     fig.suptitle(
-        "Sampling rate (SPEC section 3): torque with 1 kHz and 10 kHz control, in the 0.1 s "
-        "window after the\ntransient where the 1 kHz torque varies most (plant step 1e-4 s in "
+        "Sampling rate (docs/model.md section 4): torque with 1 kHz and 10 kHz control, "
+        "in the 0.1 s window after the\ntransient where the 1 kHz torque varies most (plant step 1e-4 s in "
         "both)"
     )
     return fig
@@ -621,7 +621,8 @@ def _write_report(
         f"Every thesis case ran for {sc0.t_final:g} s with the plant on a fixed-step RK4 of "
         f"{sc0.dt:g} s and the controller sampled at {sc0.control_rate / 1e3:g} kHz with a "
         f"zero-order hold (the thesis used Simulink's default variable-step solver and states "
-        f"no duration; SPEC section 3). The `*_after` metrics use t >= {sc0.transient:g} s. "
+        f"no duration; docs/model.md section 3). "
+        f"The `*_after` metrics use t >= {sc0.transient:g} s. "
         f"Angles are plotted in degrees, as in the thesis; all numbers are in rad, s, N m."
     )
     if quick:
@@ -777,7 +778,7 @@ def _write_report(
         add("")
 
     # ---- claim 5
-    add("## 5. The sampling rate: 1 kHz against 10 kHz control (SPEC section 3)")
+    add("## 5. The sampling rate: 1 kHz against 10 kHz control (docs/model.md section 4)")
     add("")
     add(
         "Inside the boundary layer the sampled loop is s[k+1] ~ (1 - T (K/phi) Minv) s[k]; "

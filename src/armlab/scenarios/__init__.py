@@ -30,7 +30,7 @@ __all__ = [
     "parse_scenario",
 ]
 
-#: The seven cases of SPEC section 3 (thesis ch. 6), in the thesis's order.
+#: The seven cases of docs/model.md section 3 (thesis ch. 6), in the thesis's order.
 THESIS_CASES = (
     "thesis_slow_sign",
     "thesis_slow_sat",

@@ -15,10 +15,10 @@ __all__ = ["SINGULAR_DET", "CartesianPath"]
 #: Smallest accepted ``|det J| = l1 l2 |sin q2|`` (m^2) along a Cartesian path.
 SINGULAR_DET = 1e-9
 
-_DEFAULT_L1, _DEFAULT_L2 = 1.0, 0.8  # SPEC section 1, table 6.1 (m)
+_DEFAULT_L1, _DEFAULT_L2 = 1.0, 0.8  # docs/model.md section 1, table 6.1 (m)
 
 
-# ---- two-link kinematics (private; SPEC section 1, thesis eqs. 3.1-3.7) ----------------
+# ---- two-link kinematics (private; docs/model.md section 1, thesis eqs. 3.1-3.7) -----
 
 
 def _fk(q: np.ndarray, l1: float, l2: float) -> np.ndarray:
@@ -83,7 +83,7 @@ def _solve2(J: np.ndarray, b: np.ndarray) -> np.ndarray:
 class CartesianPath(Reference):
     """A tip path ``(x(t), y(t))`` in m, followed through inverse kinematics.
 
-    For each time the joint reference is (SPEC section 1, thesis eqs. 3.1-3.7)
+    For each time the joint reference is (docs/model.md section 1, thesis eqs. 3.1-3.7)
 
         q   = IK(x, y)
         qd  = J(q)^-1 xd

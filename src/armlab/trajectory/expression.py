@@ -70,7 +70,7 @@ class ExpressionReference(Reference):
 
 
 #: Slow reference of the thesis, eqs. 6.1-6.2 (11.45 + 17.19 cos t deg, 11.45 - 22.91 sin t
-#: deg, written in rad as in SPEC section 3).
+#: deg, written in rad as in docs/model.md section 3).
 THESIS_SLOW = ExpressionReference("0.2 + 0.3*cos(t)", "0.2 - 0.4*sin(t)")
 
 #: Fast reference of the thesis, eqs. 6.3-6.4 (components at twice the frequency), in rad.

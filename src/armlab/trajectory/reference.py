@@ -4,7 +4,7 @@ A reference gives the desired joint motion of the two-link arm: for a 1-D array 
 ``t`` (s) it returns ``(q, qd, qdd)``, the joint angles (rad), rates (rad/s) and
 accelerations (rad/s^2), each of shape ``(len(t), 2)`` with joint 1 in column 0 and joint 2
 in column 1 (the convention of ``docs/architecture.md``).  Controllers use all three (the
-computed-torque part of SPEC section 2 needs ``qdd_ref``), so every implementation gives
+computed-torque part of docs/model.md section 2 needs ``qdd_ref``), so every implementation gives
 exact derivatives, never numerical ones.
 
 Rules for implementers

@@ -13,7 +13,7 @@ __all__ = ["Setpoint", "Step"]
 
 
 class Setpoint(Reference):
-    """A constant joint target (regulation, SPEC section 4 "holding a fixed angle").
+    """A constant joint target (regulation, docs/model.md section 6 "holding a fixed angle").
 
     Parameters
     ----------
