@@ -385,8 +385,8 @@ def _sampling_figure(runs: dict[str, RunOutput]):
             ax.set_xlabel("time $t$ (s)")
     fig.suptitle(
         "Sampling rate (docs/model.md section 4): torque with 1 kHz and 10 kHz control, "
-        "in the 0.1 s window after the\ntransient where the 1 kHz torque varies most (plant step 1e-4 s in "
-        "both)"
+        "in the 0.1 s window after the\ntransient where the 1 kHz torque varies most "
+        "(plant step 1e-4 s in both)"
     )
     return fig
 
