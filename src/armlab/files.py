@@ -27,3 +27,8 @@ def atomic_write(path: str | Path, write: Callable[[Path], Any], *, fsync: bool 
         if tmp.exists():
             tmp.unlink()
     return path
+
+
+def atomic_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically (:func:`atomic_write`)."""
+    return atomic_write(path, lambda p: p.write_text(text, encoding="utf-8"))

@@ -1,10 +1,13 @@
 """The ``armlab`` command: files in, files out.
 
-Commands: ``scenarios``, ``show``, ``simulate``, ``animate``, ``reproduce``, ``compare``
-and ``sweep``.  Every user error (an :class:`~armlab.errors.ArmlabError`, a ``ValueError``
-from validation, a missing file) ends the command with one line ``error: ...`` on stderr
-and exit code 2, never a traceback; a :class:`~armlab.errors.SamplingWarning` is one line
-``warning: ...``.  Both are handled in one place, :func:`_handled`.
+Commands: ``scenarios``, ``controllers``, ``metrics``, ``show``, ``simulate``, ``animate``,
+``reproduce``, ``compare`` and ``sweep``.  The listings print a table on a terminal, plain
+tab-separated lines in a pipe and JSON with ``--json`` (:mod:`armlab.cli.listing`).  Every
+command checks its inputs and its output path before it simulates or writes anything
+(:mod:`armlab.cli.checks`).  Every user error (an :class:`~armlab.errors.ArmlabError`, a
+``ValueError`` from validation, a missing file) ends the command with one line
+``error: ...`` on stderr and exit code 2, never a traceback; a
+:class:`~armlab.errors.SamplingWarning` is one line ``warning: ...``.  Both are handled in one place, :func:`_handled`.
 
 Files are written to a temporary name in the output folder and renamed when complete, so
 an interrupted run leaves no half-written file behind.
@@ -24,8 +27,10 @@ from typing import Annotated, Any
 
 import typer
 
+from armlab.cli import checks
+from armlab.cli.listing import emit
 from armlab.errors import ArmlabError, SamplingWarning
-from armlab.files import atomic_write
+from armlab.files import atomic_text, atomic_write
 
 app = typer.Typer(
     name="armlab",
@@ -83,15 +88,10 @@ def _handled(fn: Callable) -> Callable:
 
 
 def _out_dir(out: Path) -> Path:
-    if out.exists() and not out.is_dir():
-        raise ArmlabError(f"--out {out}: exists and is not a folder")
+    """Check the output folder (:func:`checks.check_out_dir`), then create it."""
+    checks.check_out_dir(out)
     out.mkdir(parents=True, exist_ok=True)
     return out
-
-
-def atomic_text(path: Path, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically."""
-    return atomic_write(path, lambda p: p.write_text(text, encoding="utf-8"))
 
 
 def _parse_set(items: list[str] | None) -> dict[str, Any]:
@@ -111,8 +111,9 @@ def _parse_set(items: list[str] | None) -> dict[str, Any]:
 
 
 def _load(scenario: str, overrides: dict[str, Any]):
-    from armlab.scenarios import load_scenario
+    from armlab.scenarios import builtin_names, load_scenario
 
+    checks.check_scenario_name(scenario, builtin_names())
     sc = load_scenario(scenario)
     return sc.with_overrides(overrides) if overrides else sc
 
@@ -168,9 +169,6 @@ def metrics_document(result) -> dict[str, Any]:
 
 def write_result(result, scenario, out: Path, *, svg: bool = False) -> list[Path]:
     """Write ``timeseries.csv``, ``metrics.json``, ``scenario.toml`` and ``plot.png``."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
     files = [
         atomic_write(out / "timeseries.csv", result.to_csv),
         atomic_text(out / "metrics.json", json.dumps(metrics_document(result), indent=2) + "\n"),
@@ -184,23 +182,23 @@ def write_result(result, scenario, out: Path, *, svg: bool = False) -> list[Path
 
 
 def _metrics_table(result) -> None:
-    from rich.console import Console
-    from rich.table import Table
-
     from armlab.metrics import METRIC_UNITS
 
-    table = Table(title=f"metrics: {result.info.get('scenario', '')}")
-    table.add_column("metric")
-    table.add_column("joint 1", justify="right")
-    table.add_column("joint 2", justify="right")
-    table.add_column("unit")
+    rows = []
     for k in ("rms_error", "max_error_after", "peak_torque", "torque_variation", "hf_share",
               "reaching_time"):  # fmt: skip
         if k in result.metrics:
             v = result.metrics[k]
-            table.add_row(k, f"{v[0]:.4g}", f"{v[1]:.4g}", METRIC_UNITS.get(k, ""))
-    Console().print(table)
+            rows.append({"metric": k, "joint 1": f"{v[0]:.4g}", "joint 2": f"{v[1]:.4g}",
+                         "unit": METRIC_UNITS.get(k, "")})  # fmt: skip
+    emit(rows, ["metric", "joint 1", "joint 2", "unit"],
+         title=f"metrics: {result.info.get('scenario', '')}",
+         justify_right=["joint 1", "joint 2"])  # fmt: skip
 
+
+JsonOpt = Annotated[
+    bool, typer.Option("--json", help="Print a JSON list of objects instead of a table.")
+]
 
 SetOpt = Annotated[
     list[str] | None,
@@ -211,33 +209,88 @@ SetOpt = Annotated[
 # --------------------------------------------------------------------------- commands
 
 
-@app.callback()
-def _root(
-    version: Annotated[bool, typer.Option("--version", help="Print the version and exit.")] = False,
-) -> None:
-    """armlab: sliding mode control of a two-link arm, the thesis reproduced and beyond."""
-    if version:
+def _print_version(value: bool) -> None:
+    if value:
         from armlab import __version__
 
         typer.echo(f"armlab {__version__}")
         raise typer.Exit(0)
 
 
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", help="Print the version and exit.", is_eager=True,
+            callback=_print_version,
+        ),
+    ] = False,
+) -> None:  # fmt: skip
+    """armlab: sliding mode control of a two-link arm, the thesis reproduced and beyond."""
+
+
 @app.command("scenarios")
 @_handled
-def scenarios_cmd() -> None:
-    """List the built-in scenarios (the seven thesis cases first)."""
-    from rich.console import Console
-    from rich.table import Table
-
+def scenarios_cmd(as_json: JsonOpt = False) -> None:
+    """List the built-in scenarios, the seven thesis cases first: NAME<TAB>DESCRIPTION."""
     from armlab.scenarios import builtin_names, load_scenario
 
-    table = Table(title="built-in scenarios (armlab show NAME prints one)")
-    table.add_column("name", no_wrap=True)
-    table.add_column("description")
-    for name in builtin_names():
-        table.add_row(name, load_scenario(name).description)
-    Console(width=max(100, Console().width)).print(table)
+    rows = [
+        {"name": name, "description": load_scenario(name).description}
+        for name in builtin_names()
+    ]
+    emit(rows, ["name", "description"], as_json=as_json,
+         title="built-in scenarios (armlab show NAME prints one)")  # fmt: skip
+
+
+def _first_line(doc: str | None) -> str:
+    line = (doc or "").strip().splitlines()[0] if (doc or "").strip() else ""
+    return line.replace(" (module docstring)", "")
+
+
+@app.command("controllers")
+@_handled
+def controllers_cmd(as_json: JsonOpt = False) -> None:
+    """List the registered controllers: NAME<TAB>CLASS<TAB>DESCRIPTION."""
+    from armlab.control import available, controller_class
+
+    rows = []
+    for name in available():
+        cls = controller_class(name)
+        rows.append({"name": name, "class": cls.__name__, "description": _first_line(cls.__doc__)})
+    emit(rows, ["name", "class", "description"], as_json=as_json,
+         title="controllers (the `type` of a scenario's [controller] table)")  # fmt: skip
+
+
+#: One line per metric of ``metrics.json`` (the keys of :data:`armlab.metrics.METRIC_UNITS`).
+METRIC_TEXT: dict[str, str] = {
+    "rms_error": "root-mean-square joint error over the whole run",
+    "max_error": "largest absolute joint error over the whole run",
+    "rms_error_after": "root-mean-square joint error after the transient",
+    "max_error_after": "largest absolute joint error after the transient",
+    "iae": "integral of the absolute error",
+    "itae": "integral of the time-weighted absolute error",
+    "control_energy": "integral of the squared torque",
+    "peak_torque": "largest absolute torque",
+    "torque_variation": "total variation of the torque per second (chattering)",
+    "hf_share": "share of the torque power above 10 Hz",
+    "reaching_time": "time after which |s| <= phi holds for the rest of the run",
+}
+
+
+@app.command("metrics")
+@_handled
+def metrics_cmd(as_json: JsonOpt = False) -> None:
+    """List the metrics of metrics.json, per joint: NAME<TAB>UNIT<TAB>DESCRIPTION."""
+    from armlab.metrics import METRIC_UNITS
+
+    rows = [
+        {"name": k, "unit": unit, "description": METRIC_TEXT.get(k, "")}
+        for k, unit in METRIC_UNITS.items()
+    ]
+    emit(rows, ["name", "unit", "description"], as_json=as_json,
+         title="metrics (one value per joint; unit 1 = dimensionless)")  # fmt: skip
 
 
 @app.command("show")
@@ -272,6 +325,7 @@ def simulate_cmd(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No metrics table.")] = False,
 ) -> None:
     """Simulate one scenario; write timeseries.csv, metrics.json, scenario.toml and plot.png."""
+    checks.check_out_dir(out)
     sc = _load(scenario, _parse_set(set_))
     ov = _time_overrides(sc, t_final, control_rate)
     if ov:
@@ -301,8 +355,10 @@ def animate_cmd(
     set_: SetOpt = None,
 ) -> None:
     """Draw the arm moving, with its reference tip path, as an animated GIF."""
-    from armlab.plots.animate import animate
+    from armlab.plots.animate import animate, check_options
 
+    checks.check_out_file(out, ".gif")
+    check_options(fps=fps, speed=speed, size=size)
     sc = _load(scenario, _parse_set(set_))
     if duration_s is not None:
         if not (duration_s > 0 and math.isfinite(duration_s)):
@@ -380,8 +436,28 @@ def compare_cmd(
 ) -> None:
     """Run several controllers on several scenarios and write a comparison."""
     run_comparison = _feature("armlab.compare", "run_comparison", "compare")
-    path = run_comparison(_names(controllers, "all"), _names(scenarios, "thesis"), _out_dir(out))
+    names, scs = _checked_compare(controllers, scenarios, out)
+    path = run_comparison(names, scs, out)
     typer.echo(f"wrote {path}")
+
+
+def _checked_compare(controllers: str, scenarios: str, out: Path) -> tuple[list[str], list]:
+    """The controller names and the loaded scenarios of ``compare``, every input checked."""
+    from armlab.compare import THESIS_SET
+    from armlab.control import available
+
+    checks.check_out_dir(out)
+    names = _expand(_names(controllers, "all"), "all", available())
+    checks.check_controllers(names, available())
+    wanted = _expand(_names(scenarios, "thesis"), "thesis", THESIS_SET)
+    return names, [_load(s, {}) for s in wanted]
+
+
+def _expand(names: list[str] | str, keyword: str, everything) -> list[str]:
+    """``keyword`` (alone or in the list) stands for ``everything``; duplicates dropped."""
+    items = [names] if isinstance(names, str) else names
+    out = [x for n in items for x in (everything if n == keyword else [n])]
+    return list(dict.fromkeys(out))
 
 
 @app.command("sweep")

@@ -171,7 +171,7 @@ def run_comparison(
     """
     import pandas as pd
 
-    from armlab.compare.report import plot_overlay, write_markdown
+    from armlab.compare.report import write_markdown
 
     names = _expand(controllers, "all", available())
     unknown = [n for n in names if n not in available()]
@@ -199,6 +199,8 @@ def run_comparison(
                 print(f"[{k}/{n_total}] {sc.name} / {name}: {row['status']}, "
                       f"RMS error after transient {err:.3g} rad", file=sys.stderr)  # fmt: skip
         if plots and results:
+            from armlab.plots.compare import plot_overlay
+
             png = out / f"{sc.name}.png"
             atomic_write(png, lambda p, r=results, s=sc: plot_overlay(r, s.name, p))
             figures[sc.name] = png.name

@@ -1,12 +1,9 @@
-"""The files of a comparison: the Markdown report and the overlay figures."""
+"""The text of a comparison: ``comparison.md`` (its figures are :mod:`armlab.plots.compare`)."""
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from armlab.compare import metrics_extra as mx
 from armlab.control import tuning_rule as R
@@ -194,43 +191,3 @@ def _notes(scenarios: list) -> list[str]:
             "stay near `K + |G|`."
         )
     return ["", "## Notes", "", *notes] if notes else []
-
-
-def plot_overlay(results: dict, title: str, path: Path, *, max_points: int = 4000) -> Path:
-    """Errors (log scale) and torques of several results on one figure, saved to ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 2, figsize=(13, 8), sharex=True)
-    cmap = plt.get_cmap("tab20")
-    pooled = []
-    for k, (name, res) in enumerate(results.items()):
-        step = max(1, res.t.size // max_points)
-        t = res.t[::step]
-        e = np.abs(res.error[::step])
-        tau = res.tau[::step]
-        pooled.append(res.tau[res.t >= min(0.5, res.t[-1] / 4)])
-        for j in range(2):
-            axes[0, j].semilogy(t, np.maximum(e[:, j], 1e-9), lw=0.9, color=cmap(k % 20),
-                                label=name)  # fmt: skip
-            axes[1, j].plot(t, tau[:, j], lw=0.9, color=cmap(k % 20), label=name)
-    allt = np.concatenate(pooled) if pooled else np.zeros((1, 2))
-    for j in range(2):
-        axes[0, j].set_ylabel(f"|e{j + 1}| (rad)")
-        axes[0, j].set_ylim(1e-9, None)
-        axes[1, j].set_ylabel(f"tau{j + 1} (N m)")
-        axes[1, j].set_xlabel("t (s)")
-        lo, hi = np.percentile(allt[:, j], [0.5, 99.5])
-        pad = 0.15 * max(hi - lo, 1.0)
-        axes[1, j].set_ylim(lo - pad, hi + pad)
-        for a in axes[:, j]:
-            a.grid(True, alpha=0.3)
-    axes[0, 1].legend(fontsize=7, ncol=2, loc="upper right")
-    fig.suptitle(f"{title}: errors and torques (torque axes clipped to the 0.5-99.5 % range "
-                 "after 0.5 s)")  # fmt: skip
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return Path(path)

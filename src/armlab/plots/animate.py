@@ -18,7 +18,7 @@ from armlab.errors import ParameterError
 if TYPE_CHECKING:  # pragma: no cover
     from armlab.sim.result import SimulationResult
 
-__all__ = ["animate", "frame_times", "tip_path"]
+__all__ = ["animate", "check_options", "frame_times", "tip_path"]
 
 # palette index: RGB
 _PALETTE = [
@@ -49,6 +49,23 @@ def frame_times(t_end: float, fps: float, speed: float = 1.0) -> np.ndarray:
     second of playback shows ``speed`` seconds of simulation."""
     n = max(int(np.floor(t_end / speed * fps + 1e-9)) + 1, 2)
     return np.linspace(0.0, t_end, n)
+
+
+def check_options(*, fps: float, speed: float, size: int) -> None:
+    """Check the playback options of :func:`animate` (before anything is simulated).
+
+    Raises
+    ------
+    ParameterError
+        ``fps`` outside (0, 100], ``speed`` not a finite number > 0, or ``size`` outside
+        [120, 2000] pixels.
+    """
+    if not (0 < fps <= 100):
+        raise ParameterError(f"`fps` must be in (0, 100], got {fps!r}")
+    if not (speed > 0 and np.isfinite(speed)):
+        raise ParameterError(f"`speed` must be a finite number > 0, got {speed!r}")
+    if not (120 <= int(size) <= 2000):
+        raise ParameterError(f"`size` must be in [120, 2000] pixels, got {size!r}")
 
 
 def animate(
@@ -84,12 +101,7 @@ def animate(
     """
     from PIL import Image, ImageDraw
 
-    if not (0 < fps <= 100):
-        raise ParameterError(f"`fps` must be in (0, 100], got {fps!r}")
-    if not (speed > 0 and np.isfinite(speed)):
-        raise ParameterError(f"`speed` must be a finite number > 0, got {speed!r}")
-    if not (120 <= int(size) <= 2000):
-        raise ParameterError(f"`size` must be in [120, 2000] pixels, got {size!r}")
+    check_options(fps=fps, speed=speed, size=size)
     t = result.t
     t_end = float(t[-1]) if duration_s is None else float(duration_s)
     if not (np.isfinite(t_end) and 0 < t_end <= float(t[-1]) + 1e-9):

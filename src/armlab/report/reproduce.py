@@ -598,7 +598,7 @@ def _write_report(
     seconds: float,
 ) -> Path:
     from armlab import __version__
-    from armlab.cli.app import atomic_text
+    from armlab.files import atomic_text
 
     m = {k: r.result.metrics for k, r in runs.items()}
     by_claim: dict[str, list[Check]] = {}
@@ -922,9 +922,6 @@ def reproduce(
     Path
         ``out / "report.md"``.
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
     from armlab.plots.chapter4 import chapter4_checks, chapter4_figures
 
     t_start = time.perf_counter()
