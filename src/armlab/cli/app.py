@@ -7,7 +7,8 @@ command checks its inputs and its output path before it simulates or writes anyt
 (:mod:`armlab.cli.checks`).  Every user error (an :class:`~armlab.errors.ArmlabError`, a
 ``ValueError`` from validation, a missing file) ends the command with one line
 ``error: ...`` on stderr and exit code 2, never a traceback; a
-:class:`~armlab.errors.SamplingWarning` is one line ``warning: ...``.  Both are handled in one place, :func:`_handled`.
+:class:`~armlab.errors.SamplingWarning` is one line ``warning: ...``.  Both are handled in
+one place, :func:`_handled`.
 
 Files are written to a temporary name in the output folder and renamed when complete, so
 an interrupted run leaves no half-written file behind.
