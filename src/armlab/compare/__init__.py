@@ -23,7 +23,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +32,10 @@ from armlab.control import available, make_controller
 from armlab.control.tuning_rule import rule_params
 from armlab.errors import ParameterError, SamplingWarning, SimulationError
 from armlab.files import atomic_write
+
+if TYPE_CHECKING:  # pragma: no cover
+    from armlab.control import Controller
+    from armlab.model import TwoLinkArm
 
 __all__ = ["COLUMNS", "THESIS_SET", "rule_controller", "run_comparison", "run_one"]
 
@@ -56,7 +60,7 @@ COLUMNS: dict[str, str] = {
 }
 
 
-def rule_controller(name: str, nominal=None):
+def rule_controller(name: str, nominal: TwoLinkArm | None = None) -> Controller:
     """Controller ``name`` on the tuning rule, with the ``nominal`` arm."""
     return make_controller(name, nominal, **rule_params(name, nominal))
 

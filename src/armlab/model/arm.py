@@ -86,7 +86,9 @@ def _mat(m11: ArrayLike, m12: ArrayLike, m21: ArrayLike, m22: ArrayLike) -> Floa
     return np.stack([np.stack([m11, m12], axis=-1), np.stack([m21, m22], axis=-1)], axis=-2)
 
 
-def lumped_parameters(m1, m2, l1, l2, lc1, lc2, I1, I2, payload):
+def lumped_parameters(
+    m1: Any, m2: Any, l1: Any, l2: Any, lc1: Any, lc2: Any, I1: Any, I2: Any, payload: Any
+) -> tuple[Any, Any, Any, Any, Any]:
     """``(a1, a2, a3, p4, p5)`` of arms given by their fields (floats or equal-shape arrays).
 
     ``a1 = m1 lc1^2 + I1 + (m2 + mp) l1^2``, ``a2 = m2 lc2^2 + I2 + mp l2^2``,

@@ -46,7 +46,9 @@ def sgn(x: float) -> float:
 
 
 @inline_jit
-def accel_rigid(a1, a2, a3, g1, g2, c1, s2, c2, c12, qd1, qd2, u1, u2):
+def accel_rigid(
+    a1, a2, a3, g1, g2, c1, s2, c2, c12, qd1, qd2, u1, u2
+) -> tuple[float, float]:  # fmt: skip
     """Joint accelerations (rad/s^2) under the generalised torque ``u`` (N m), no friction.
 
     Solves ``M qdd = u - C qd - G`` with the explicit inverse of the 2x2 mass matrix,
@@ -65,7 +67,9 @@ def accel_rigid(a1, a2, a3, g1, g2, c1, s2, c2, c12, qd1, qd2, u1, u2):
 
 
 @inline_jit
-def accel(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, c1, s2, c2, c12, qd1, qd2, u1, u2):
+def accel(
+    a1, a2, a3, g1, g2, b1, b2, fc1, fc2, c1, s2, c2, c12, qd1, qd2, u1, u2
+) -> tuple[float, float]:  # fmt: skip
     """Joint accelerations (rad/s^2) of the arm under the generalised torque ``u`` (N m).
 
     ``u = tau + d``; friction ``b qd + fc sign(qd)`` is subtracted here, the Coriolis and
@@ -76,7 +80,9 @@ def accel(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, c1, s2, c2, c12, qd1, qd2, u1, u
 
 
 @inline_jit
-def accel_frictionless(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, c1, s2, c2, c12, qd1, qd2, u1, u2):
+def accel_frictionless(
+    a1, a2, a3, g1, g2, b1, b2, fc1, fc2, c1, s2, c2, c12, qd1, qd2, u1, u2
+) -> tuple[float, float]:  # fmt: skip
     """:func:`accel` of an arm with ``b = fc = 0`` (the same signature; those are unused).
 
     Gives the same numbers as :func:`accel` with zero friction (``u - 0 qd`` is ``u``), in

@@ -29,7 +29,9 @@ __all__ = ["envelope", "plot_angles", "plot_result", "plot_torques"]
 MAX_POINTS = 4000
 
 
-def envelope(t: np.ndarray, y: np.ndarray, buckets: int = MAX_POINTS // 2):
+def envelope(
+    t: np.ndarray, y: np.ndarray, buckets: int = MAX_POINTS // 2
+) -> tuple[np.ndarray, np.ndarray]:
     """Min/max envelope of ``y(t)`` in ``buckets`` equal chunks, as a drawable polyline.
 
     Returns ``(t2, y2)`` with two points (min then max, or max then min, in time order) per

@@ -25,7 +25,7 @@ import json
 import math
 import re
 from collections.abc import Mapping
-from typing import Annotated, Any, ClassVar
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar
 
 import numpy as np
 from pydantic import (
@@ -40,6 +40,12 @@ from pydantic import (
 
 from armlab.errors import ArmlabError, ScenarioError
 from armlab.model import TwoLinkArm
+
+if TYPE_CHECKING:  # pragma: no cover
+    from armlab.control import Controller
+    from armlab.disturbance import Disturbance
+    from armlab.sim import Run, SimConfig, SimulationResult
+    from armlab.trajectory import Reference
 
 __all__ = [
     "ControllerSpec",
@@ -227,7 +233,7 @@ class ControllerSpec(BaseModel):
         """The controller parameters (everything but ``type``)."""
         return dict(self.__pydantic_extra__ or {})
 
-    def controller(self, nominal: TwoLinkArm | None = None):
+    def controller(self, nominal: TwoLinkArm | None = None) -> Controller:
         """Build the controller with the ``nominal`` arm (default: the thesis arm)."""
         from armlab.control import available, controller_class
 
@@ -315,7 +321,7 @@ class DisturbanceSpec(_Section):
             raise
         return _plain(v)
 
-    def disturbance(self):
+    def disturbance(self) -> Disturbance:
         """The :class:`~armlab.disturbance.Disturbance`."""
         from armlab.disturbance import Disturbance
 
@@ -357,7 +363,7 @@ class SimSpec(_Section):
         self.config()
         return self
 
-    def config(self):
+    def config(self) -> SimConfig:
         """The :class:`~armlab.sim.SimConfig`."""
         from armlab.sim import SimConfig
 
@@ -443,7 +449,7 @@ class Scenario(BaseModel):
         """Validate ``data``; problems raise ScenarioError prefixed with ``source``."""
         return validate(data, source)
 
-    def to_reference(self):
+    def to_reference(self) -> Reference:
         """The :class:`~armlab.trajectory.Reference` (kinematics of the plant arm)."""
         from armlab.trajectory import reference_from_dict
 
@@ -456,7 +462,7 @@ class Scenario(BaseModel):
             inv.path = ("reference", *inv.path)
             raise inv from None
 
-    def to_run(self):
+    def to_run(self) -> Run:
         """The :class:`~armlab.sim.Run` of this scenario."""
         from armlab.sim import Run
 
@@ -472,11 +478,11 @@ class Scenario(BaseModel):
             torque_limit=(math.inf, math.inf) if tl is None else tuple(tl),
         )
 
-    def sim_config(self):
+    def sim_config(self) -> SimConfig:
         """The :class:`~armlab.sim.SimConfig` of this scenario."""
         return self.sim.config()
 
-    def simulate(self, **kw: Any):
+    def simulate(self, **kw: Any) -> SimulationResult:
         """Run the scenario with :func:`armlab.sim.simulate`.
 
         Keyword arguments go to :func:`~armlab.sim.simulate` (e.g. ``warn=False`` or a
