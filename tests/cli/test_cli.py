@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import subprocess
 import sys
@@ -12,6 +13,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
+import armlab
 from armlab.cli import app, main
 from armlab.scenarios import THESIS_CASES, builtin_names, load_scenario, parse_scenario
 
@@ -19,28 +21,37 @@ REQUIRED_COLUMNS = ["t", "q1", "q2", "qd1", "qd2", "q1_ref", "q2_ref", "tau1", "
                     "d1", "d2", "s1", "s2"]  # fmt: skip
 
 runner = CliRunner()
+PYPROJECT = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())
 
 
 def invoke(*args: str):
     return runner.invoke(app, list(args), catch_exceptions=False)
 
 
-def test_main_is_the_entry_point():
-    assert callable(main)
+def test_console_script_is_main_and_prints_the_version(capsys):
+    module, _, func = PYPROJECT["project"]["scripts"]["armlab"].partition(":")
+    assert getattr(importlib.import_module(module), func) is main
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out == f"armlab {PYPROJECT['project']['version']}\n"
+    assert armlab.__version__ == PYPROJECT["project"]["version"]
 
 
 def test_help_lists_the_commands():
     res = invoke("--help")
     assert res.exit_code == 0
-    for cmd in ("scenarios", "show", "simulate", "animate", "reproduce", "compare", "sweep"):
+    for cmd in ("scenarios", "controllers", "metrics", "show", "simulate", "animate",
+                "reproduce", "compare", "sweep"):  # fmt: skip
         assert cmd in res.stdout
 
 
 def test_scenarios_lists_every_builtin():
     res = invoke("scenarios")
     assert res.exit_code == 0
-    for name in builtin_names():
-        assert name in res.stdout
+    rows = [line.split("\t") for line in res.stdout.splitlines()]
+    assert [r[0] for r in rows] == builtin_names()
+    assert all(len(r) == 2 and r[1] == load_scenario(r[0]).description for r in rows)
 
 
 def test_show_prints_toml_to_copy(tmp_path):

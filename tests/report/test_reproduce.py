@@ -4,7 +4,6 @@ the bounds the report states."""
 from __future__ import annotations
 
 import re
-import time
 
 import pandas as pd
 import pytest
@@ -30,15 +29,16 @@ FIG4 = [f"fig4_{k}.png" for k in range(1, 7)]
 
 @pytest.fixture(scope="module")
 def full(tmp_path_factory):
-    """The full report (20 s runs at 10 kHz), through the command line."""
+    """The full report (20 s runs at 10 kHz), through the command line.
+
+    Its speed is measured by ``benchmarks/``, not asserted here.
+    """
     out = tmp_path_factory.mktemp("reproduce")
-    t0 = time.perf_counter()
     res = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--no-progress"],
                              catch_exceptions=False)  # fmt: skip
-    seconds = time.perf_counter() - t0
     assert res.exit_code == 0, res.output
     assert "(PASS)" in res.stdout
-    return out, out / "report.md", seconds
+    return out, out / "report.md"
 
 
 def test_one_figure_per_thesis_figure():
@@ -47,8 +47,9 @@ def test_one_figure_per_thesis_figure():
     assert fig_name("4.1") == "fig4_1"
 
 
+@pytest.mark.slow
 def test_full_run_writes_everything(full):
-    out, report, seconds = full
+    out, report = full
     assert report == out / "report.md"
     for name in FIG6 + FIG4 + ["fig_sampling_rate.png"]:
         assert (out / name).read_bytes()[:8] == PNG, name
@@ -62,11 +63,11 @@ def test_full_run_writes_everything(full):
     for claim in ("Tight tracking", "Chattering", "disturbance sets", "m1 = 1.2 kg",
                   "1 kHz against 10 kHz", "Chapter 4"):  # fmt: skip
         assert claim in text
-    assert seconds < 120  # about 10 s once compiled; the budget is 60 s on 2 cores
 
 
+@pytest.mark.slow
 def test_metrics_csv_one_row_per_case(full):
-    out, _, _ = full
+    out, _ = full
     df = pd.read_csv(out / "metrics.csv")
     assert list(df["case"]) == [c.key for c in CASE_RUNS]
     assert set(THESIS_CASES) <= set(df["case"])
@@ -75,8 +76,9 @@ def test_metrics_csv_one_row_per_case(full):
         assert col in df.columns
 
 
+@pytest.mark.slow
 def test_thesis_cases_within_the_stated_bounds(full):
-    out, _, _ = full
+    out, _ = full
     df = pd.read_csv(out / "metrics.csv").set_index("case")
     for case in THESIS_CASES:
         bound = (
@@ -100,14 +102,16 @@ def test_thesis_cases_within_the_stated_bounds(full):
         assert 0 < par / nom < BOUNDS["parametric_peak_ratio_max"]
 
 
+@pytest.mark.slow
 def test_report_numbers_are_the_measured_ones(full):
-    out, report, _ = full
+    out, report = full
     df = pd.read_csv(out / "metrics.csv").set_index("case")
     text = report.read_text()
     v = df.loc["thesis_dist2", "max_error_after_2"]
     assert f"{v:.4g}" in text
 
 
+@pytest.mark.slow
 def test_quick_runs_and_svg_output(tmp_path):
     from matplotlib.figure import Figure
 

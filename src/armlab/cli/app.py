@@ -305,6 +305,7 @@ def show_cmd(
     """Print a scenario as TOML, to copy and edit (built-ins with their thesis comments)."""
     from armlab.scenarios import builtin_names, builtin_text, load_scenario
 
+    checks.check_scenario_name(name, builtin_names())
     sc = load_scenario(name)
     if name in builtin_names() and not resolved:
         typer.echo(builtin_text(name), nl=False)
