@@ -23,7 +23,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +32,10 @@ from armlab.control import available, make_controller
 from armlab.control.tuning_rule import rule_params
 from armlab.errors import ParameterError, SamplingWarning, SimulationError
 from armlab.files import atomic_write
+
+if TYPE_CHECKING:  # pragma: no cover
+    from armlab.control import Controller
+    from armlab.model import TwoLinkArm
 
 __all__ = ["COLUMNS", "THESIS_SET", "rule_controller", "run_comparison", "run_one"]
 
@@ -56,7 +60,7 @@ COLUMNS: dict[str, str] = {
 }
 
 
-def rule_controller(name: str, nominal=None):
+def rule_controller(name: str, nominal: TwoLinkArm | None = None) -> Controller:
     """Controller ``name`` on the tuning rule, with the ``nominal`` arm."""
     return make_controller(name, nominal, **rule_params(name, nominal))
 
@@ -171,7 +175,7 @@ def run_comparison(
     """
     import pandas as pd
 
-    from armlab.compare.report import plot_overlay, write_markdown
+    from armlab.compare.report import write_markdown
 
     names = _expand(controllers, "all", available())
     unknown = [n for n in names if n not in available()]
@@ -199,6 +203,8 @@ def run_comparison(
                 print(f"[{k}/{n_total}] {sc.name} / {name}: {row['status']}, "
                       f"RMS error after transient {err:.3g} rad", file=sys.stderr)  # fmt: skip
         if plots and results:
+            from armlab.plots.compare import plot_overlay
+
             png = out / f"{sc.name}.png"
             atomic_write(png, lambda p, r=results, s=sc: plot_overlay(r, s.name, p))
             figures[sc.name] = png.name
