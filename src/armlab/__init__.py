@@ -22,11 +22,8 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from armlab.numerics.target import prefer_wide_vectors as _prefer_wide_vectors
-
 __version__ = "0.1.0"
 
-_prefer_wide_vectors()  # before numba compiles anything; see armlab.numerics.target
 
 #: Public name -> the module that defines it (imported on first access).
 _LAZY: dict[str, str] = {

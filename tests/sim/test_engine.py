@@ -25,6 +25,7 @@ from armlab.disturbance import (
 )
 from armlab.errors import ParameterError, SamplingWarning, SimulationError
 from armlab.model import TwoLinkArm
+from armlab.scenarios import load_scenario
 from armlab.sim import Run, SimConfig, simulate, simulate_batch
 from armlab.trajectory import THESIS_FAST, THESIS_SLOW
 
@@ -253,18 +254,36 @@ def test_one_batch_of_the_seven_thesis_cases_equals_their_single_runs():
             np.testing.assert_allclose(got, getattr(one, name), rtol=0, atol=1e-12, err_msg=sc.name)
 
 
-def test_one_compiled_loop_per_law_whatever_the_batch():
+def test_one_compiled_loop_per_law_whatever_the_batch(monkeypatch):
     """Batch size, recording and disturbances never change the loop's argument types
-    (a second signature would compile the whole loop again, about 15 s)."""
-    from armlab.sim.kernels import loop_module
+    (a second signature would compile the whole loop again, about 15 s), in the inlined
+    loop of a law and in the generic loop shared by all laws."""
+    from armlab.sim import kernels
 
     ctrl = make_controller("smc")
     base = Run(controller=ctrl, reference=THESIS_SLOW)
     cfg = SimConfig(t_final=0.05, transient=0.0)
-    simulate_batch([base], cfg)
-    simulate_batch([base] * 3, cfg, record_stride=5)
-    simulate_batch([dataclasses.replace(base, disturbance=THESIS_SET_3, q0=(0.1, 0.2), seed=k)
-                    for k in range(70)], cfg)  # fmt: skip
-    simulate(TwoLinkArm(m1=1.2), ctrl, THESIS_FAST, THESIS_SET_1, config=cfg)
-    kernel = loop_module(ctrl.compiled_law())
-    assert len(kernel.run_batch.signatures) == 1  # loaded or compiled, once
+    for mode in ("always", "never"):
+        monkeypatch.setenv("ARMLAB_INLINE", mode)
+        simulate_batch([base], cfg)
+        simulate_batch([base] * 3, cfg, record_stride=5)
+        simulate_batch([dataclasses.replace(base, disturbance=THESIS_SET_3, q0=(0.1, 0.2),
+                                            seed=k) for k in range(70)], cfg)  # fmt: skip
+        simulate(TwoLinkArm(m1=1.2), ctrl, THESIS_FAST, THESIS_SET_1, config=cfg)
+    law = kernels.law_module(ctrl.compiled_law())
+    assert len(kernels._loop_for(law).run_batch.signatures) == 1  # loaded or compiled, once
+    assert len(kernels._generic_loop().run_batch.signatures) == 1
+
+
+def test_generic_and_inlined_loops_give_the_same_bits(monkeypatch):
+    """A new law first runs through the loop shared by all laws (no inlining, a second to
+    compile); the inlined loop of that law must give the same numbers, bit for bit."""
+    runs = [load_scenario(c).to_run() for c in ("thesis_dist3", "thesis_parametric")]
+    cfg = SimConfig(t_final=0.5, transient=0.25)
+    out = {}
+    for mode in ("always", "never"):
+        monkeypatch.setenv("ARMLAB_INLINE", mode)
+        out[mode] = simulate_batch(runs, cfg, record_stride=10, warn=False)
+    for key, v in out["always"].metrics.items():
+        np.testing.assert_array_equal(v, out["never"].metrics[key], err_msg=key)
+    np.testing.assert_array_equal(out["always"].trajectories, out["never"].trajectories)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
 import sys
 import tomllib
 import warnings
@@ -210,6 +211,33 @@ SetOpt = Annotated[
 # --------------------------------------------------------------------------- commands
 
 
+ControllerFileOpt = Annotated[
+    list[Path] | None,
+    typer.Option("--controller-file", help="A Python file defining your own controller(s) "
+                 "(docs/controllers.md); may be given more than once."),
+]
+
+
+def _controller_files(files: list[Path] | None) -> list[str]:
+    """Load ``--controller-file`` files; return their controllers' names.
+
+    The files are also named in ``ARMLAB_CONTROLLER_FILES`` so that Dask workers started
+    from this process load them too.
+    """
+    from armlab.control.base import FILES_ENV
+    from armlab.control.loader import load_controller_file
+
+    names: list[str] = []
+    paths = []
+    for f in files or []:
+        names.extend(c.name for c in load_controller_file(f))
+        paths.append(str(Path(f).resolve()))
+    if paths:
+        old = os.environ.get(FILES_ENV)
+        os.environ[FILES_ENV] = os.pathsep.join([*([old] if old else []), *paths])
+    return names
+
+
 def _print_version(value: bool) -> None:
     if value:
         from armlab import __version__
@@ -325,10 +353,23 @@ def simulate_cmd(
     t_final: Annotated[float | None, typer.Option("--t-final", help="Duration (s).")] = None,
     set_: SetOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No metrics table.")] = False,
+    controller_file: ControllerFileOpt = None,
 ) -> None:
-    """Simulate one scenario; write timeseries.csv, metrics.json, scenario.toml and plot.png."""
+    """Simulate one scenario; write timeseries.csv, metrics.json, scenario.toml and plot.png.
+
+    With ``--controller-file F``, the scenario runs the controller of F (if F defines one
+    and the scenario names none of F's).
+    """
     checks.check_out_dir(out)
+    own = _controller_files(controller_file)
     sc = _load(scenario, _parse_set(set_))
+    if own and sc.controller.type not in own:
+        if len(own) > 1:
+            raise ArmlabError(f"--controller-file defines {len(own)} controllers "
+                              f"({', '.join(own)}): choose one with "
+                              f"--set controller.type=NAME")  # fmt: skip
+        own_file = str(Path(controller_file[0]).resolve())
+        sc = sc.with_overrides({"controller.type": own[0], "controller.file": own_file})
     ov = _time_overrides(sc, t_final, control_rate)
     if ov:
         sc = sc.with_overrides(ov)
@@ -435,10 +476,17 @@ def compare_cmd(
         str, typer.Option("--scenarios", help="Comma-separated scenarios, or `thesis`.")
     ] = "thesis",
     out: Annotated[Path, typer.Option("--out", "-o", help="Output folder.")] = Path("compare"),
+    controller_file: ControllerFileOpt = None,
 ) -> None:
-    """Run several controllers on several scenarios and write a comparison."""
+    """Run several controllers on several scenarios and write a comparison.
+
+    The controllers of ``--controller-file`` files join the comparison.
+    """
     run_comparison = _feature("armlab.compare", "run_comparison", "compare")
+    checks.check_out_dir(out)
+    own = _controller_files(controller_file)
     names, scs = _checked_compare(controllers, scenarios, out)
+    names = list(dict.fromkeys([*names, *own]))
     path = run_comparison(names, scs, out)
     typer.echo(f"wrote {path}")
 
@@ -476,15 +524,54 @@ def sweep_cmd(
     resume: Annotated[
         bool, typer.Option("--resume", help="Continue an interrupted sweep in OUT.")
     ] = False,
+    controller_file: ControllerFileOpt = None,
 ) -> None:
-    """Run a Monte Carlo / grid sweep of a study file (resumable Parquet output)."""
+    """Run a Monte Carlo / grid sweep of a study file (resumable Parquet output).
+
+    ``--controller-file F`` makes F's controllers available to the study (by name in
+    ``controller.type``), in this process and in local Dask workers.
+    """
     run_sweep = _feature("armlab.batch", "run_sweep", "sweep")
     if not study.is_file():
         raise ArmlabError(f"{study}: no such study file")
+    _controller_files(controller_file)
     path = run_sweep(study, out, workers=workers, scheduler=scheduler, resume=resume)
     typer.echo(f"wrote {path}")
 
 
+@app.command("check-controller")
+@_handled
+def check_controller_cmd(
+    file: Annotated[Path, typer.Argument(help="A Python file defining controller(s).")],
+    fast: Annotated[
+        bool, typer.Option("--fast", help="Skip the simulations of the thesis cases.")
+    ] = False,
+) -> None:
+    """Check the controllers of FILE: declaration, law, and behaviour on the thesis cases.
+
+    Prints one line per finding; exit code 0 when there is none, 1 when there are
+    findings, 2 when the file cannot be loaded.
+    """
+    from armlab.control import check_controller
+    from armlab.control.loader import load_controller_file
+
+    classes = load_controller_file(file)
+    bad = 0
+    for cls in classes:
+        report = check_controller(cls, simulate=not fast)
+        typer.echo(str(report))
+        bad += len(report.findings)
+    if bad:
+        raise typer.Exit(1)
+
+
+def _compiling(message: str) -> None:
+    _err(f"armlab: {message}")
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the ``armlab`` console script."""
+    from armlab.sim import kernels
+
+    kernels.on_compile = _compiling  # say once what is being compiled, and why it waits
     app(args=argv, prog_name="armlab")

@@ -11,8 +11,10 @@ from armlab.control.base import (
     make_controller,
     register,
 )
+from armlab.control.check import Report, check_controller
 from armlab.control.computed_torque import ComputedTorque
 from armlab.control.integral_smc import IntegralSMC
+from armlab.control.loader import load_controller_file
 from armlab.control.ndob_ct import NDOBComputedTorque
 from armlab.control.params import param, state
 from armlab.control.pd_gravity import PDGravity
@@ -43,8 +45,11 @@ __all__ = [
     "TerminalSMC",
     "TimeDelayControl",
     "UDE",
+    "Report",
     "available",
+    "check_controller",
     "controller_class",
+    "load_controller_file",
     "make_controller",
     "param",
     "register",

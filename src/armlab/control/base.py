@@ -210,7 +210,7 @@ def register(cls: type[Controller] | None = None, *, replace: bool = False) -> A
     """Class decorator adding a controller to the registry under ``cls.name``.
 
     Registering a name that exists already is an error unless ``replace=True`` (or the
-    class comes from the same file as the one registered, i.e. the file was loaded again).
+    class is the registered one loaded again: from the same file, or the same source).
     Use as ``@register`` or ``@register(replace=True)``.
     """
 
@@ -235,13 +235,16 @@ def register(cls: type[Controller] | None = None, *, replace: bool = False) -> A
 
 
 def _same_file(a: type, b: type) -> bool:
+    """Whether ``b`` is ``a`` loaded again: from the same file, or with the same source."""
     import inspect
 
     try:
         fa, fb = inspect.getsourcefile(a), inspect.getsourcefile(b)
-    except TypeError:
+        if fa is not None and fb is not None and Path(fa).resolve() == Path(fb).resolve():
+            return True
+        return inspect.getsource(a) == inspect.getsource(b)
+    except (TypeError, OSError):
         return False
-    return fa is not None and fb is not None and Path(fa).resolve() == Path(fb).resolve()
 
 
 def available() -> list[str]:
@@ -276,5 +279,20 @@ def stack_params(controllers: Sequence[Controller]) -> np.ndarray:
     return np.ascontiguousarray(np.stack(rows, axis=1))
 
 
+#: Environment variable naming controller files (``os.pathsep``-separated) that every
+#: armlab process loads, Dask workers included (set by the CLI's ``--controller-file``).
+FILES_ENV = "ARMLAB_CONTROLLER_FILES"
+
+
 def _load_builtin() -> None:
+    import os
+
     import armlab.control  # noqa: F401  (registers the built-in controllers)
+
+    files = os.environ.get(FILES_ENV)
+    if files:
+        from armlab.control.loader import load_controller_file
+
+        for f in files.split(os.pathsep):
+            if f:
+                load_controller_file(f)

@@ -83,8 +83,8 @@ class ParamSpec:
         """The allowed values in words, for messages and docs."""
         if self.choices is not None:
             return "one of " + ", ".join(_fmt(c) for c in self.choices)
-        lo = "(" if self.low_open else "["
-        hi = ")" if self.high_open else "]"
+        lo = "(" if self.low_open or (math.isinf(self.low) and not self.allow_inf) else "["
+        hi = ")" if self.high_open or (math.isinf(self.high) and not self.allow_inf) else "]"
         return f"{lo}{_fmt(self.low)}, {_fmt(self.high)}{hi}"
 
     def validate(self, value: Any, n_joints: int) -> Any:

@@ -2,7 +2,7 @@
 
 Eker, "Sliding mode control with PID sliding surface and experimental application to an
 electromechanical plant", ISA Transactions 45(1) (2006), eqs. 5-9, with the thesis's
-nominal computed-torque part (SPEC section 2)::
+nominal computed-torque part (docs/model.md section 2)::
 
     s   = edot + 2 lambda e + lambda^2 int_0^t e          (e = q_ref - q)
     tau = Mhat(q) (qdd_ref + 2 lambda edot + lambda^2 e) + Chat(q, qd) qd + Ghat(q)

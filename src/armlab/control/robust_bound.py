@@ -1,6 +1,6 @@
 """Robust control with parametric bound estimation through the regressor (thesis ch. 5).
 
-Thesis eqs. 5.4-5.6 (SPEC section 4), after Spong, "On the robust control of robot
+Thesis eqs. 5.4-5.6 (docs/model.md section 6), after Spong, "On the robust control of robot
 manipulators", IEEE TAC 37(11) (1992), with the bound ``rho`` estimated as in Koo & Kim,
 "Robust control of robot manipulators with parametric uncertainty", IEEE TAC 39(6) (1994).
 The thesis writes ``qtilde = q - q_d``, ``s_th = qtilde_dot + Lambda qtilde = -s`` and

@@ -1,6 +1,6 @@
 """Sliding mode control with a nominal computed-torque part (the thesis controller).
 
-Thesis ch. 4 (eqs. 4.25-4.40, sign convention of SPEC section 2 / errata 3-5)::
+Thesis ch. 4 (eqs. 4.25-4.40, sign convention of docs/model.md section 2 / errata 3-5)::
 
     e = q_ref - q,   s = edot + lambda e
     tau = Mhat(q) (qdd_ref + lambda edot) + Chat(q, qd) qd + Ghat(q) + K switch(s / phi)

@@ -8,4 +8,8 @@ Python-style zero-division checks whose branches would stop the loop from vector
 
 from numba import njit
 
+from armlab.numerics.target import prefer_wide_vectors
+
+prefer_wide_vectors()  # before numba compiles anything of armlab; see armlab.numerics.target
+
 inline_jit = njit(cache=True, inline="always", error_model="numpy")

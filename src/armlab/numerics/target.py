@@ -12,7 +12,7 @@ user's own included (the arithmetic is the same, lane for lane; only the vector 
 changes).  It is skipped when the host has no AVX-512, when the user has set
 ``NUMBA_CPU_FEATURES`` or ``NUMBA_CPU_NAME``, when numba's config already names features,
 and when ``ARMLAB_WIDE_VECTORS=0``.  It must run before numba compiles anything, so
-``armlab/__init__.py`` calls it on import.
+``armlab.numerics`` calls it on import (every compiled module of armlab imports it).
 """
 
 from __future__ import annotations

@@ -64,13 +64,22 @@ def builtin_text(name: str) -> str:
     return _builtin_dir().joinpath(f"{name}.toml").read_text(encoding="utf-8")
 
 
-def parse_scenario(text: str, source: str = "scenario", default_name: str = "scenario") -> Scenario:
-    """Validate TOML ``text``; errors are one-line ScenarioErrors prefixed with ``source``."""
+def parse_scenario(text: str, source: str = "scenario", default_name: str = "scenario",
+                   base_dir: str | Path | None = None) -> Scenario:  # fmt: skip
+    """Validate TOML ``text``; errors are one-line ScenarioErrors prefixed with ``source``.
+
+    ``base_dir`` is the folder a relative ``controller.file`` is taken from (the scenario
+    file's folder; default: the working directory); the scenario keeps it absolute.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
     data.setdefault("name", default_name)
+    ctrl = data.get("controller")
+    if isinstance(ctrl, dict) and isinstance(ctrl.get("file"), str):
+        f = Path(ctrl["file"]).expanduser()
+        ctrl["file"] = str((Path(base_dir or ".") / f).resolve() if not f.is_absolute() else f)
     return validate(data, source)
 
 
@@ -104,4 +113,4 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{path}: cannot read the file ({exc})") from None
-    return parse_scenario(text, str(path), path.stem)
+    return parse_scenario(text, str(path), path.stem, base_dir=path.parent)

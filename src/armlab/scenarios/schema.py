@@ -221,6 +221,28 @@ class ControllerSpec(BaseModel):
     model_config = ConfigDict(extra="allow", strict=True, validate_default=True)
 
     type: str = Field("smc", description="a registered controller name")
+    file: str | None = Field(
+        None, description="a Python file defining the controller (relative to the scenario "
+        "file; kept as an absolute path)",
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _type_from_file(cls, data: Any) -> Any:
+        """With ``file`` and no ``type``: the file's controller, if it defines one."""
+        if isinstance(data, Mapping) and data.get("file") and "type" not in data:
+            from armlab.control.loader import load_controller_file
+
+            try:
+                classes = load_controller_file(str(data["file"]))
+            except (ArmlabError, ValueError) as exc:
+                raise _Invalid(("file",), str(exc), data["file"], True) from None
+            if len(classes) != 1:
+                names = ", ".join(c.name for c in classes)
+                raise _Invalid(("type",), f"the file defines {len(classes)} controllers "
+                                          f"({names}): name one", None, True)  # fmt: skip
+            data = {**data, "type": classes[0].name}
+        return data
 
     @model_validator(mode="after")
     def _build(self) -> ControllerSpec:
@@ -230,20 +252,25 @@ class ControllerSpec(BaseModel):
 
     @property
     def params(self) -> dict[str, Any]:
-        """The controller parameters (everything but ``type``)."""
+        """The controller parameters (everything but ``type`` and ``file``)."""
         return dict(self.__pydantic_extra__ or {})
 
     def controller(self, nominal: TwoLinkArm | None = None) -> Controller:
         """Build the controller with the ``nominal`` arm (default: the thesis arm)."""
-        from armlab.control import available, controller_class
+        from armlab.control import controller_class
 
+        if self.file is not None:
+            from armlab.control.loader import load_controller_file
+
+            try:
+                load_controller_file(self.file)
+            except (ArmlabError, ValueError) as exc:
+                raise _Invalid(("file",), str(exc), self.file, True) from None
         try:
             cls = controller_class(self.type)
-        except (ArmlabError, ValueError):
-            raise _Invalid(
-                ("type",), f"unknown controller; allowed: {', '.join(available())}",
-                self.type, True,
-            ) from None  # fmt: skip
+        except (ArmlabError, ValueError) as exc:
+            raise _Invalid(("type",), str(exc).split("; ", 1)[-1], self.type,
+                           True) from None  # fmt: skip
         params = self.params
         try:
             return cls.from_params(nominal, **params)
@@ -518,12 +545,19 @@ class Scenario(BaseModel):
         notes: dict[str, list[str]] = {}
         if comments:
             given = self.controller.params
-            ctrl = self.to_run().controller.to_dict()
-            notes["controller"] = [
-                f"# {_toml_key(k)} = {show(_plain(v))}  (default in effect)"
-                for k, v in ctrl.items()
-                if k != "type" and k not in given and v is not None
-            ]
+            built = self.to_run().controller
+            ctrl = built.to_dict()
+            lines = []
+            for k, spec in built.params.items():  # from the controller's declaration
+                unit = f"{spec.unit}, " if spec.unit else ""
+                per = " per joint" if spec.per_joint else ""
+                what = f"{unit}{spec.allowed()}{per}" + (f": {spec.doc}" if spec.doc else "")
+                if k in given:
+                    lines.append(f"# {_toml_key(k)}: {what}")
+                elif ctrl.get(k) is not None:
+                    lines.append(f"# {_toml_key(k)} = {show(_plain(ctrl[k]))}  "
+                                 f"(default in effect; {what})")  # fmt: skip
+            notes["controller"] = lines
         body = dumps_toml(self.to_dict(), comments=comments, notes=notes)
         return "\n".join(head) + "\n\n" + body
 
@@ -539,7 +573,8 @@ class Scenario(BaseModel):
         overrides = dict(overrides)
         new_type = overrides.get("controller.type")
         if new_type is not None and new_type != self.controller.type:
-            data["controller"] = {"type": new_type}
+            kept = {"file": self.controller.file} if self.controller.file else {}
+            data["controller"] = {"type": new_type, **kept}
         for key, value in overrides.items():
             _set_path(data, key, _plain(value), self.name)
         return validate(data, self.name)

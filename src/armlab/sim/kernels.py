@@ -30,7 +30,6 @@ import inspect
 import os
 import sys
 import tempfile
-import time
 import types as pytypes
 from collections.abc import Callable
 from pathlib import Path
@@ -46,8 +45,6 @@ _generic: pytypes.ModuleType | None = None
 #: Arms up to which ``ARMLAB_INLINE=auto`` runs the generic loop when the inlined loop of
 #: the law is not compiled yet in this process or on disk.
 GENERIC_MAX_ARMS = 64
-#: Seconds after which a compilation is announced (once per law) on standard error.
-ANNOUNCE_AFTER = 1.5
 
 
 def cache_dir() -> Path:
@@ -197,6 +194,8 @@ def law_module(compiled: Any) -> pytypes.ModuleType:
         filename=gen.filename, line=fn.__code__.co_firstlineno, body=gen.source,
     )  # fmt: skip
     _write(path, src)
+    if f"armlab_kernels.{stem}" not in sys.modules and not _cached(stem, "law_fn"):
+        _announce(f"the law of `{cls.name}`")
     module = _load(path, f"armlab_kernels.{stem}", gen.globals)
     module.__armlab_info__ = gen.info  # type: ignore[attr-defined]
     _laws[compiled] = module
@@ -249,14 +248,22 @@ def _is_cached(dispatcher: Any) -> bool:
     return any(p.name.startswith(qual) and p.suffix == ".nbi" for p in Path(path).glob("*.nbi"))
 
 
+#: Called with a one-line message before armlab compiles something that is not cached
+#: (the CLI prints it; a library user may set it).  Each message is given once per process.
+on_compile: Callable[[str], None] | None = None
 _announced: set[str] = set()
 
 
-def _announce(what: str, t0: float) -> None:
-    if time.perf_counter() - t0 > ANNOUNCE_AFTER and what not in _announced:
+def _announce(what: str) -> None:
+    if on_compile is not None and what not in _announced:
         _announced.add(what)
-        print(f"armlab: compiled {what} in {time.perf_counter() - t0:.1f} s "
-              f"(cached for next time)", file=sys.stderr)  # fmt: skip
+        on_compile(f"compiling {what} (first use; cached for next time)")
+
+
+def _cached(stem: str, func: str) -> bool:
+    """Whether numba's disk cache holds ``func`` of the generated module ``stem``."""
+    index = cache_dir() / "__pycache__"
+    return index.is_dir() and any(index.glob(f"{stem}.{func}-*.nbi"))
 
 
 def kernel(compiled: Any, n_arms: int) -> Callable[..., None]:
@@ -282,29 +289,25 @@ def kernel(compiled: Any, n_arms: int) -> Callable[..., None]:
         loop = _loop_for(law_mod)
 
         def run_inline(*args: Any) -> None:
-            t0 = time.perf_counter()
+            if not loop.run_batch.signatures and not _cached(loop.__name__.split(".")[-1],
+                                                             "run_batch"):  # fmt: skip
+                _announce(f"the batch loop of `{name}` (15-20 s)")
             loop.run_batch(*args, 0)
-            _announce(f"the loop of `{name}`", t0)
 
         return run_inline
     generic = _generic_loop()
 
     def run_generic(*args: Any) -> None:
-        t0 = time.perf_counter()
         _compile_generic(generic, args)
-        _announce(f"the law `{name}`", t0)
         generic.run_batch(*args, law_mod.law_fn)
 
     return run_generic
 
 
 def _inlined_ready(law_mod: pytypes.ModuleType) -> bool:
+    """Whether the inlined loop of this law is compiled (in this process or on disk)."""
     key = law_mod.__name__
-    if key in _loops:
-        return True
-    stem = "loop_" + key.split(".")[-1][4:]
-    index = cache_dir() / "__pycache__"
-    return index.is_dir() and any(index.glob(f"{stem}.run_batch-*.nbi"))
+    return key in _loops or _cached("loop_" + key.split(".")[-1][4:], "run_batch")
 
 
 def _compile_generic(generic: pytypes.ModuleType, args: tuple) -> None:
@@ -316,10 +319,10 @@ def _compile_generic(generic: pytypes.ModuleType, args: tuple) -> None:
     sig = (*(numba.typeof(a) for a in args), types.FunctionType(_loop.LAW_SIGNATURE))
     dispatcher = generic.run_batch
     if sig not in [tuple(s) for s in dispatcher.signatures]:
-        t0 = time.perf_counter()
+        if not _cached(generic.__name__.split(".")[-1], "run_batch"):
+            _announce("the loop shared by all laws (once per install)")
         dispatcher.disable_compile(False)
         dispatcher.compile(sig)
-        _announce("the generic loop (once for all laws)", t0)
     # no further specialisations: a law passed in must convert to the function type,
     # not compile the loop again for its own dispatcher type
     dispatcher.disable_compile(True)
