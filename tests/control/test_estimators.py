@@ -37,3 +37,33 @@ def test_estimate_includes_the_model_error(name):
     late = r.t >= 3.0
     assert np.abs(r.estimate[late]).max() > 1.0
     assert np.all(r.metrics["rms_error_after"] < 1e-3)
+
+
+def _saturating(name, limit):
+    from armlab.control import make_controller
+    from armlab.sim import SimConfig, simulate
+
+    return simulate(TwoLinkArm(), make_controller(name), THESIS_SLOW, THESIS_SET_2,
+                    torque_limit=limit, config=SimConfig(t_final=4.0, transient=2.0),
+                    warn=False)  # fmt: skip
+
+
+@pytest.mark.parametrize("name", ["smc_pe", "tdc"])
+def test_estimate_under_a_saturating_torque_limit(name):
+    """With a torque limit that saturates, the estimators use the applied torque
+    (``c.tau_applied``): saturation is not taken for a disturbance.  The estimate then
+    tracks the disturbance as closely while saturated as without a limit (a law that used
+    its own command would be off by the clipped part, here up to ~15 N m)."""
+    free = _saturating(name, (np.inf, np.inf))
+    limit = np.array([22.0, 8.0])
+    sat = _saturating(name, tuple(limit))
+    clipped = np.abs(sat.tau) >= limit - 1e-12
+    assert clipped.sum(axis=0).min() > 20  # it does saturate, on both joints
+    assert (np.abs(free.tau).max(axis=0) > limit + 5.0).all()  # by several N m
+    late = sat.t >= 0.01
+    err_free = np.abs(free.estimate[late] - free.disturbance[late]).max(axis=0)
+    err_sat = np.abs(sat.estimate[late] - sat.disturbance[late])
+    on = clipped[late]
+    for j in range(2):
+        # while clipped, the error stays within the free run's worst error (+ 0.05 N m)
+        assert err_sat[on[:, j], j].max() < err_free[j] + 0.05, (j, err_sat[on[:, j], j].max())

@@ -51,3 +51,20 @@ def test_pid_validation():
         make_controller("pid", anti_windup="clamp")
     with pytest.raises(ParameterError, match="tau_max"):
         make_controller("pid", tau_max=(0.0, 1.0))
+
+
+def test_anti_windup_sees_the_actuator_limit_without_its_own_copy():
+    """Only the run's ``torque_limit`` is set (no ``tau_max``): the integrator still stops
+    winding up, because the law sees the applied torque (``c.tau_applied``)."""
+    lim = (25.0, 8.0)
+    ref = Step((0.0, 0.0), (0.8, 0.5), 0.5)
+    target = np.array([0.8, 0.5])
+    cfg = SimConfig(t_final=5.0, transient=2.0)
+    ov = {}
+    for aw in ("none", "back_calculation", "conditional"):
+        r = simulate(TwoLinkArm(), make_controller("pid", anti_windup=aw), ref,
+                     torque_limit=lim, config=cfg, warn=False)  # fmt: skip
+        ov[aw] = overshoot(r.q, (0, 0), target)
+    assert np.all(ov["none"] > 0.5)
+    assert np.all(ov["back_calculation"] < 0.05), ov  # measured (0.0002, 0.029) rad
+    assert np.all(ov["conditional"] < 0.1), ov  # measured (0.042, 0.041) rad

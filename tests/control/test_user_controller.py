@@ -165,7 +165,7 @@ MISTAKES = {
     "non_finite": ("", "        c.tau[j] = 1.0 / (c.q[j] - c.q[j])", "finite"),
     "plain_helper": ("def helper(x):\n    return 2 * x\n\n\n", "        c.s[j] = helper(e)",
                      "`helper`, a plain Python function"),
-    "builtin_max": ("", "        c.s[j] = max(e, 0.0)", "builtin min/max"),
+    "builtin_max": ("", "        c.s[j] = max(e, 0.0)", "builtin max compiles to a call"),
     "not_inlined": ("from numba import njit\n\n\n@njit\ndef twice(x):\n    return 2 * x\n\n\n",
                     "        c.s[j] = twice(e)", "without inline=\"always\""),
     "random": ("import numpy as np\n",

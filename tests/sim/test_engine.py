@@ -211,7 +211,7 @@ def test_bad_config_names_the_field(kwargs, match):
 
 
 def test_bad_controller_and_disturbance_parameters_name_the_field():
-    with pytest.raises(ParameterError, match="`K` entries must be > 0"):
+    with pytest.raises(ParameterError, match=r"`K` must be in \(0, inf\) \(N m\), got \(-1, 2\)"):
         make_controller("smc", K=(-1, 2))
     with pytest.raises(ParameterError, match="`switch` must be one of sign, sat, tanh"):
         make_controller("smc", switch="sgn")

@@ -19,11 +19,13 @@ of the law.  It checks what the compiled loop needs and the mistakes users make:
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import inspect
 import math
 import re
 import sys
+import textwrap
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -189,11 +191,12 @@ def _law(cls, inst, rep: Report):
     fn = cls.law
     lines, first = inspect.getsourcelines(fn)
     fname = inspect.getsourcefile(fn)
-    for k, text in enumerate(lines):
-        if re.search(r"(?<![\w.])(min|max)\s*\(", text):
-            rep.add("law", f"{fname}:{first + k}: builtin min/max compile to calls that keep "
-                           f"the loop scalar; use armlab.control.functions.fmin / fmax / "
-                           f"clip")  # fmt: skip
+    for node in ast.walk(ast.parse(textwrap.dedent("".join(lines)))):
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                and node.func.id in ("min", "max")):  # fmt: skip
+            rep.add("law", f"{fname}:{first + node.lineno - 1}: builtin {node.func.id} "
+                           f"compiles to a call that keeps the loop scalar; use "
+                           f"armlab.control.functions.fmin / fmax / clip")  # fmt: skip
     g = getattr(fn, "__globals__", {})
     for name in sorted(gen.info.globals_used):
         if name not in g:

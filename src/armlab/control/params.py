@@ -82,7 +82,8 @@ class ParamSpec:
     def allowed(self) -> str:
         """The allowed values in words, for messages and docs."""
         if self.choices is not None:
-            return "one of " + ", ".join(_fmt(c) for c in self.choices)
+            return "one of " + ", ".join(str(c).lower() if isinstance(c, bool) else str(c)
+                                         for c in self.choices)  # fmt: skip
         lo = "(" if self.low_open or (math.isinf(self.low) and not self.allow_inf) else "["
         hi = ")" if self.high_open or (math.isinf(self.high) and not self.allow_inf) else "]"
         return f"{lo}{_fmt(self.low)}, {_fmt(self.high)}{hi}"

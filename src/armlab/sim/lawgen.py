@@ -429,7 +429,7 @@ class _Rewriter:
                     idx.append(env[var[-1]][1])
                 return ast.Name(self.vec_name(e.id, tuple(idx)), ast.Store() if store
                                 else ast.Load())  # fmt: skip
-            if not store:
+            if not store and e.id not in self.scalars:
                 self.info.globals_used.add(e.id)
             return ast.Name(e.id, ast.Store() if store else ast.Load())
         if isinstance(e, ast.Subscript):
