@@ -210,6 +210,10 @@ class Disturbance:
     def to_dict(self) -> dict[str, Any]:
         return {"d1": self.d1.to_dict(), "d2": self.d2.to_dict()}
 
+    def has_tables(self) -> bool:
+        """True when a joint has expression terms (tabulated on the half-step grid)."""
+        return any(isinstance(t, Expression) for j in (self.d1, self.d2) for t in j.terms())
+
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Disturbance:
         extra = set(d) - {"d1", "d2"}
@@ -225,6 +229,22 @@ NONE = Disturbance()
 THESIS_SET_1 = Disturbance(Expression("8*sin(t)"), Constant(8.0))
 THESIS_SET_2 = Disturbance(Expression("10*sin(t)"), Expression("-10*sin(2*t)"))
 THESIS_SET_3 = Disturbance(UniformHeld(-10.0, 10.0, 0.5), UniformHeld(-10.0, 10.0, 0.5))
+
+
+class NonFiniteDisturbance(ParameterError):
+    """A joint's disturbance is not finite somewhere in the run (found before the loop).
+
+    Attributes ``arm`` (index in the list given to :func:`compile_disturbances`), ``joint``
+    (0 or 1), ``time`` (s) and ``value`` (N m) say where; the message names the key
+    ``<prefix>disturbance.d1`` / ``d2``.
+    """
+
+    def __init__(self, arm: int, joint: int, time: float, value: float, prefix: str = "") -> None:
+        self.arm, self.joint, self.time, self.value = int(arm), int(joint), float(time), value
+        super().__init__(
+            f"`{prefix}disturbance.d{joint + 1}` is not finite over the run: at t = {time:.6g} s "
+            f"it is {value:g} N m; a disturbance must be finite on the whole run"
+        )
 
 
 @dataclass
@@ -249,7 +269,11 @@ def compile_disturbances(
         index[k] = first.setdefault(id(d), len(first))
     if len(first) < len(dists):  # arms sharing a Disturbance object: compile it once
         distinct = list({id(d): d for d in dists}.values())
-        one = compile_disturbances(distinct, h=h, n_steps=n_steps)
+        try:
+            one = compile_disturbances(distinct, h=h, n_steps=n_steps)
+        except NonFiniteDisturbance as exc:  # report the first arm that uses it
+            arm = int(np.argmax(index == exc.arm))
+            raise NonFiniteDisturbance(arm, exc.joint, exc.time, exc.value) from None
         dpar = np.ascontiguousarray(one.dpar[:, :, index])
         return CompiledDisturbances(dpar, one.dtab, one.dtab_idx[index].copy(), one.dflags)
     n = len(dists)
@@ -307,13 +331,24 @@ def compile_disturbances(
             tab_idx[i] = tables[key]
             dpar[L.D_TAB, :, i] = 1.0
             flags[L.F_TAB] = 1
+    bad_const = ~np.isfinite(dpar[L.D_CONST])  # (2, N): constants summing to inf
+    if bad_const.any():
+        jt, i = (int(x[0]) for x in np.nonzero(bad_const))
+        raise NonFiniteDisturbance(i, jt, 0.0, float(dpar[L.D_CONST, jt, i]))
     if tab_terms:
         t_half = 0.5 * h * np.arange(2 * n_steps + 1)
         dtab = np.zeros((len(tab_terms), t_half.size, 2))
         for k, joints in enumerate(tab_terms):
             for jt in range(2):
-                for term in joints[jt]:
-                    dtab[k, :, jt] += evaluate_term(term, t_half)
+                with np.errstate(all="ignore"):  # a non-finite value is reported by name
+                    for term in joints[jt]:
+                        dtab[k, :, jt] += evaluate_term(term, t_half)
+                bad = ~np.isfinite(dtab[k, :, jt])
+                if bad.any():
+                    m = int(np.argmax(bad))
+                    uses = (tab_idx == k) & (dpar[L.D_TAB, 0] == 1.0)  # 0 is also "none"
+                    arm = int(np.argmax(uses))
+                    raise NonFiniteDisturbance(arm, jt, float(t_half[m]), float(dtab[k, m, jt]))
     else:
         dtab = np.zeros((1, 1, 2))
     return CompiledDisturbances(dpar, dtab, tab_idx, flags)

@@ -17,11 +17,13 @@ from typing import Any
 import numpy as np
 
 from armlab.control.base import Controller
-from armlab.disturbance import NONE, Disturbance, compile_disturbances
+from armlab.disturbance import NONE, Disturbance, NonFiniteDisturbance, compile_disturbances
 from armlab.errors import ParameterError, SamplingWarning, SimulationError
 from armlab.model import TwoLinkArm
 from armlab.model.dynamics import plant_rows
 from armlab.sim import loop as L
+from armlab.sim import status as S
+from armlab.sim.budget import check_budget, estimate_bytes
 from armlab.sim.kernels import loop_module
 from armlab.sim.result import SimulationResult
 from armlab.trajectory.reference import Reference
@@ -152,8 +154,10 @@ class BatchResult:
 
     Attributes
     ----------
-    metrics : dict of (N, 2) arrays -- per run and joint, NaN for diverged runs.
-    status : (N,) int -- 0 success, 1 non-finite state, 2 state beyond the limits.
+    metrics : dict of (N, 2) arrays -- per run and joint, NaN for runs that did not finish.
+    status : (N,) int -- loop status codes: 0 finished, 1 diverged (non-finite state),
+        2 state beyond the limits; :attr:`status_text` gives the texts of
+        :mod:`armlab.sim.status`.
     fail_time : (N,) s -- time of divergence (NaN if none).
     fail_state : (N, 4) -- q1, q2, qd1, qd2 when it diverged (NaN if none).
     final_state : (N, 4) -- q1, q2, qd1, qd2 at t_final.
@@ -166,6 +170,7 @@ class BatchResult:
         each run used.
     timings : dict -- wall time (s) of ``setup`` (arrays, tables), ``loop`` (the compiled
         loop, including compilation on a first call) and ``finish`` (metrics).
+    t_final : (N,) s -- duration of each run.
     """
 
     metrics: dict[str, np.ndarray]
@@ -179,22 +184,26 @@ class BatchResult:
     reference_table: np.ndarray | None = None
     reference_index: np.ndarray | None = None
     timings: dict[str, float] = field(default_factory=dict)
+    t_final: np.ndarray | None = None
 
     @property
     def n(self) -> int:
         return int(self.status.size)
 
+    @property
+    def status_text(self) -> np.ndarray:
+        """(N,) str -- how each run ended: ``finished``, ``diverged`` or ``state_limit``."""
+        return np.array([S.status_text(c) for c in self.status], dtype=object)
+
+    @property
+    def success(self) -> np.ndarray:
+        """(N,) bool -- the runs that finished."""
+        return self.status == L.OK
+
     def message(self, i: int) -> str:
-        """Human-readable status of run ``i``."""
-        st = int(self.status[i])
-        if st == L.OK:
-            return "success"
-        cause = "state became non-finite" if st == L.NONFINITE else "state beyond the limits"
-        q = self.fail_state[i]
-        return (
-            f"diverged at t = {self.fail_time[i]:.6g} s ({cause}): q = [{q[0]:.6g}, "
-            f"{q[1]:.6g}] rad, qd = [{q[2]:.6g}, {q[3]:.6g}] rad/s"
-        )
+        """One line saying how run ``i`` ended (:func:`armlab.sim.status.status_message`)."""
+        t_final = float(self.t_final[i]) if self.t_final is not None else float("nan")
+        return S.status_message(self.status[i], t_final, self.fail_time[i], self.fail_state[i])
 
 
 def _pair(name: str, v: Any) -> np.ndarray:
@@ -230,6 +239,7 @@ def simulate_batch(
     record_stride: int = 0,
     threads: int | None = None,
     warn: bool = True,
+    memory_limit: float | str | None = None,
 ) -> BatchResult:
     """Simulate many arms at once on the compiled loop.
 
@@ -249,11 +259,22 @@ def simulate_batch(
         numba threads for the blocks of arms (default: all cores).
     warn : bool
         Emit :class:`~armlab.errors.SamplingWarning` when the rate is too slow.
+    memory_limit : float or str, optional
+        Budget (bytes, or a size such as ``"2GB"``) of the time-indexed arrays; default:
+        ``ARMLAB_MEMORY_LIMIT`` or half the available memory (:mod:`armlab.sim.budget`).
 
     Returns
     -------
     BatchResult
         Metrics accumulated in the loop, status and failure details per run.
+
+    Raises
+    ------
+    ParameterError
+        For bad input, found before the loop starts: a reference or disturbance that is
+        not finite over the run (the message names ``runs[k].reference.q1`` or
+        ``runs[k].disturbance.d1`` and the first time it fails), or a run whose arrays
+        would not fit in ``memory_limit``.
     """
     if len(runs) == 0:
         raise ParameterError("`runs` is empty: give at least one run")
@@ -275,8 +296,10 @@ def simulate_batch(
             raise ParameterError(f"`runs[{k}]` must be a Run, got {type(r).__name__}")
         law = r.controller.compiled_law()
         groups.setdefault((type(r.controller), law, c), []).append(k)
+    names = [f"runs[{k}]." for k in range(len(runs))]
     if len(groups) == 1:
-        return _simulate_group(runs, configs[0], record_stride, threads, warn)
+        return _simulate_group(runs, configs[0], record_stride, threads, warn, names,
+                               memory_limit)  # fmt: skip
     if record_stride and len({c for c in configs}) > 1:
         raise ParameterError(
             "`record_stride` > 0 needs one time setting for all runs (one time grid); "
@@ -284,7 +307,8 @@ def simulate_batch(
         )
     parts = [
         (np.asarray(idx), _simulate_group([runs[k] for k in idx], configs[idx[0]],
-                                          record_stride, threads, warn))
+                                          record_stride, threads, warn,
+                                          [names[k] for k in idx], memory_limit))
         for idx in groups.values()
     ]  # fmt: skip
     return _merge(parts, len(runs), same_grid=len({c for c in configs}) == 1)
@@ -330,20 +354,29 @@ def _merge(parts: list[tuple[np.ndarray, BatchResult]], n: int, same_grid: bool)
         reference_table=table,
         reference_index=ref_index,
         timings={k: sum(r.timings[k] for _, r in parts) for k in first.timings},
+        t_final=fill(lambda r: r.t_final),
     )
 
 
 def _simulate_group(
-    runs: Sequence[Run], config: SimConfig, record_stride: int, threads: int | None, warn: bool
-) -> BatchResult:
-    """:func:`simulate_batch` for runs of one compiled law and one time setting."""
+    runs: Sequence[Run], config: SimConfig, record_stride: int, threads: int | None, warn: bool,
+    names: Sequence[str], memory_limit: float | str | None = None,
+) -> BatchResult:  # fmt: skip
+    """:func:`simulate_batch` for runs of one compiled law and one time setting.
+
+    ``names[k]`` prefixes the argument names of run ``k`` in error messages (``"runs[3]."``
+    in a batch, ``""`` for :func:`simulate`).
+    """
     t_start = time.perf_counter()
     ctrl_cls = type(runs[0].controller)
     law = runs[0].controller.compiled_law()
-    if record_stride < 0:
-        raise ParameterError(f"`record_stride` must be >= 0, got {record_stride}")
+    if not isinstance(record_stride, int | np.integer) or record_stride < 0:
+        raise ParameterError(f"`record_stride` must be an integer >= 0, got {record_stride!r}")
+    record_stride = int(record_stride)
     n = len(runs)
     h, n_sub, n_ctrl, period = config.h, config.n_sub, config.n_ctrl, config.period
+    n_rec = (n_ctrl // record_stride + 1) if record_stride else 0
+    _check_size(runs, config, n_rec, memory_limit)
     t_samples = config.sample_times()
 
     if warn:
@@ -369,10 +402,12 @@ def _simulate_group(
         ref_idx[k] = ref_keys[key]
     ref = np.empty((len(ref_list), n_ctrl + 1, 6))
     for k, rf in enumerate(ref_list):
-        qr, qdr, qddr = rf.evaluate(t_samples)
+        with np.errstate(all="ignore"):  # a non-finite value is reported below, by name
+            qr, qdr, qddr = rf.evaluate(t_samples)
         ref[k, :, 0:2] = qr
         ref[k, :, 2:4] = qdr
         ref[k, :, 4:6] = qddr
+        _check_reference(rf, ref[k], t_samples, names[int(np.argmax(ref_idx == k))])
 
     plant = _columns([r.plant for r in runs], plant_rows)
     cpar = _columns([r.controller for r in runs], _stacked(lambda c: c.param_row()))
@@ -397,7 +432,11 @@ def _simulate_group(
     phi = np.where(np.isnan(boundary), np.inf, boundary)
     if not np.all(np.isfinite(x0)):
         raise ParameterError("`q0` / `qd0` must be finite")
-    cd = compile_disturbances([r.disturbance for r in runs], h=h, n_steps=n_ctrl * n_sub)
+    try:
+        cd = compile_disturbances([r.disturbance for r in runs], h=h, n_steps=n_ctrl * n_sub)
+    except NonFiniteDisturbance as exc:
+        raise NonFiniteDisturbance(exc.arm, exc.joint, exc.time, exc.value,
+                                   prefix=names[exc.arm]) from None  # fmt: skip
 
     from scipy.signal import butter
 
@@ -405,7 +444,6 @@ def _simulate_group(
         butter(4, config.hf_cutoff, btype="highpass", fs=config.control_rate, output="sos")
     )
     k_after = int(math.ceil(config.transient / period - 1e-9))
-    n_rec = (n_ctrl // record_stride + 1) if record_stride else 0
     rec = np.zeros((len(L.REC_FIELDS), n_rec, n if n_rec else 0))
     stride = max(record_stride, 1)
     acc = np.zeros((len(L.ACC_FIELDS), 2, n))
@@ -446,7 +484,48 @@ def _simulate_group(
             "loop": t_finish - t_loop,
             "finish": time.perf_counter() - t_finish,
         },
+        t_final=np.full(n, config.t_final),
     )
+
+
+_QUANTITY = ("angle", "angle", "rate", "rate", "acceleration", "acceleration")
+_UNIT = ("rad", "rad", "rad/s", "rad/s", "rad/s^2", "rad/s^2")
+
+
+def _check_reference(rf: Reference, table: np.ndarray, t: np.ndarray, prefix: str) -> None:
+    """Raise :class:`ParameterError` naming the reference key whose table is not finite."""
+    bad = ~np.isfinite(table)
+    if not bad.any():
+        return
+    row = int(np.argmax(bad.any(axis=1)))
+    col = int(np.argmax(bad[row]))
+    joint = col % 2
+    key = f"{prefix}reference.{rf.source_key(joint)}"
+    what = f"{_QUANTITY[col]} {('q', 'qd', 'qdd')[col // 2]}{joint + 1}"
+    raise ParameterError(
+        f"`{key}` is not finite over the run: at t = {t[row]:.6g} s its {what} is "
+        f"{table[row, col]:g} {_UNIT[col]}; the reference and its first two derivatives must "
+        f"be finite on [0, {t[-1]:g}] s"
+    )
+
+
+def _check_size(runs: Sequence[Run], config: SimConfig, n_rec: int, limit: Any) -> None:
+    """Estimate the time-indexed arrays of a group and stop before allocating them."""
+    n_steps = config.n_ctrl * config.n_sub
+    n_refs = len({id(r.reference) for r in runs})
+    n_tables = len({id(r.disturbance) for r in runs if r.disturbance.has_tables()})
+    need = estimate_bytes(config.n_ctrl + 1, len(runs), n_references=n_refs,
+                          n_tables=n_tables, n_half=2 * n_steps + 1, n_rec=n_rec)  # fmt: skip
+    check_budget(
+        need, limit,
+        what=(f"a run of `sim.t_final` = {config.t_final:g} s at `sim.dt` = {config.dt:g} s "
+              f"and `sim.control_rate` = {config.control_rate:g} Hz ({config.n_ctrl + 1:.4g} "
+              f"samples, {n_steps:.4g} RK4 steps, {len(runs)} run(s), {n_rec:.4g} recorded "
+              f"samples each)"),
+        fix=("shorten `sim.t_final`, lengthen `sim.dt` / lower `sim.control_rate` where the "
+             "accuracy allows, record fewer samples (`sim.record_every`, `--every`), or raise "
+             "the limit"),
+    )  # fmt: skip
 
 
 def _columns(objects: Sequence[Any], columns: Any) -> np.ndarray:
@@ -534,8 +613,16 @@ def simulate(
     config: SimConfig | None = None,
     warn: bool = True,
     info: dict[str, Any] | None = None,
+    record_every: int = 1,
+    raise_on_failure: bool = False,
+    memory_limit: float | str | None = None,
 ) -> SimulationResult:
     """Simulate one arm under ``controller`` and return its trajectories and metrics.
+
+    Like SciPy's ``solve_ivp``, a run that does not finish is a result, not an exception:
+    ``result.status`` says how it ended (:mod:`armlab.sim.status`: ``finished``,
+    ``diverged``, ``state_limit``), ``result.message`` says when and in which state, and
+    the trajectories stop at the last sample before the failure.
 
     Parameters
     ----------
@@ -559,23 +646,53 @@ def simulate(
         Warn when the control period is too long for the gains.
     info : dict, optional
         Extra entries for ``result.info`` (e.g. the scenario name).
+    record_every : int
+        Keep every ``record_every``-th control sample in the result (1: all).  The metrics
+        are accumulated in the loop on every sample whatever the stride.
+    raise_on_failure : bool
+        Raise :class:`~armlab.errors.SimulationError` instead of returning a result whose
+        status is not ``finished``.
+    memory_limit : float or str, optional
+        Budget of the run's arrays (bytes or ``"2GB"``); default ``ARMLAB_MEMORY_LIMIT`` or
+        half the available memory (:mod:`armlab.sim.budget`).
+
+    Returns
+    -------
+    SimulationResult
+        Trajectories (up to the failure, if any), metrics (NaN unless finished), status.
 
     Raises
     ------
+    ParameterError
+        For bad input, before the loop starts: e.g. a reference or disturbance that is not
+        finite over the run (naming ``reference.q1`` / ``disturbance.d1`` and the time), or
+        a run too large for ``memory_limit`` (naming ``t_final`` and ``dt``).
     SimulationError
-        If the state becomes non-finite or leaves the limits; the message names the time
+        With ``raise_on_failure`` only: the run did not finish; the message names the time
         (s) and the state.
     """
     config = config or SimConfig()
+    if not isinstance(config, SimConfig):
+        raise ParameterError(f"`config` must be a SimConfig, got {config!r}")
+    if not (isinstance(record_every, int | np.integer) and not isinstance(record_every, bool)
+            and record_every >= 1):  # fmt: skip
+        raise ParameterError(f"`record_every` must be an integer >= 1, got {record_every!r}")
     tl = tuple(_pair("torque_limit", torque_limit))
     run = Run(plant=plant, controller=controller, reference=reference, disturbance=disturbance,
               q0=tuple(q0), qd0=tuple(qd0), seed=seed, torque_limit=tl)  # fmt: skip
-    out = simulate_batch([run], config, record_stride=1, warn=warn)
-    if out.status[0] != L.OK:
-        raise SimulationError(f"simulation {out.message(0)}")
+    out = _simulate_group([run], config, int(record_every), None, warn, [""], memory_limit)
+    message = out.message(0)
+    if raise_on_failure and out.status[0] != L.OK:
+        raise SimulationError(f"simulation {message}")
+    stride = int(record_every)
     rec = out.trajectories[:, :, 0]
     t = out.t
-    table = out.reference_table[0]
+    table = out.reference_table[0, ::stride][: t.size]
+    if stride > 1:
+        table = table.copy()  # do not keep the full-rate table alive
+    if out.status[0] != L.OK:  # keep the samples before the failure (the loop went on at rest)
+        keep = int(np.searchsorted(t, out.fail_time[0] - 0.5 * config.period))
+        rec, t, table = rec[:, :keep], t[:keep], table[:keep]
     qr, qdr, qddr = table[:, 0:2], table[:, 2:4], table[:, 4:6]
 
     def two(a: int) -> np.ndarray:
@@ -596,15 +713,19 @@ def simulate(
         "dt": config.h,
         "control_rate": config.control_rate,
         "transient": config.transient,
+        "record_every": stride,
         "boundary": [float(x) for x in controller.boundary()],
     }
+    if out.status[0] != L.OK:
+        meta["fail_time"] = float(out.fail_time[0])
+        meta["fail_state"] = [float(x) for x in out.fail_state[0]]
     meta.update(info or {})
     return SimulationResult(
         t=t, q=two(0), qd=two(2), qdd=two(4), q_ref=qr, qd_ref=qdr, qdd_ref=qddr,
         tau=tau, tau_nominal=tau - tau_sw, tau_switching=tau_sw, s=two(10),
         disturbance=two(12), estimate=two(14),
         metrics={k: v[0].copy() for k, v in out.metrics.items()},
-        status=0, message="success", info=meta,
+        status=S.status_text(out.status[0]), message=message, info=meta,
     )  # fmt: skip
 
 

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from armlab.sim.status import FINISHED
+
 #: Column names of :meth:`SimulationResult.to_pandas`, with their units.
 COLUMNS: dict[str, str] = {
     "t": "s",
@@ -27,6 +29,11 @@ COLUMNS: dict[str, str] = {
 class SimulationResult:
     """Trajectories of one run, sampled at the control instants ``t``.
 
+    A run that did not finish is a result too (as with SciPy's ``solve_ivp``): ``status``
+    says how it ended, ``message`` when and in which state, and the arrays stop at the last
+    sample before the failure.  With ``record_every`` > 1 the arrays hold every
+    ``record_every``-th control instant; ``metrics`` are always those of every sample.
+
     Attributes
     ----------
     t : (n,) s
@@ -39,9 +46,12 @@ class SimulationResult:
     disturbance : (n, 2) N m -- the applied external torque d(t).
     estimate : (n, 2) N m -- the controller's estimate of the lumped disturbance (NaN if
         it has none).
-    metrics : dict of (2,) arrays -- accumulated in the loop (see :mod:`armlab.metrics`).
-    status : int -- 0 success, 1 non-finite state, 2 state beyond the limits.
-    message : str
+    metrics : dict of (2,) arrays -- accumulated in the loop on every control sample (see
+        :mod:`armlab.metrics`); NaN when the run did not finish.
+    status : str -- how the run ended, a text of :mod:`armlab.sim.status`: ``finished``,
+        ``diverged`` (non-finite state) or ``state_limit`` (state beyond the limits).
+    message : str -- one line: ``"finished: ran to t_final = 20 s"`` or the time (s) and
+        state of the failure.
     info : dict -- what was run (plant, controller, reference, rates, seed).
     """
 
@@ -59,8 +69,8 @@ class SimulationResult:
     disturbance: np.ndarray
     estimate: np.ndarray
     metrics: dict[str, np.ndarray] = field(default_factory=dict)
-    status: int = 0
-    message: str = "success"
+    status: str = FINISHED
+    message: str = FINISHED
     info: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -71,8 +81,8 @@ class SimulationResult:
 
     @property
     def success(self) -> bool:
-        """True when the run finished without diverging."""
-        return self.status == 0
+        """True when the run finished (ran to ``t_final`` without diverging)."""
+        return self.status == FINISHED
 
     @property
     def error(self) -> np.ndarray:

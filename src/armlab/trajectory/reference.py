@@ -89,6 +89,12 @@ class Reference:
 
     __call__ = evaluate
 
+    def source_key(self, joint: int) -> str:
+        """The key (of :meth:`to_dict`, and of a scenario's ``reference`` table) that sets
+        joint ``joint`` (0 or 1): ``"q1"`` / ``"q2"`` unless a kind says otherwise.  Error
+        messages about a joint's reference name it."""
+        return f"q{joint + 1}"
+
     def _evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Implementation of :meth:`evaluate` for a validated 1-D float array ``t`` (s)."""
         raise NotImplementedError
