@@ -351,6 +351,20 @@ class SimSpec(_Section):
     hf_cutoff: Number = Field(
         10.0, description="cut-off in Hz of the chattering metric hf_share, < control_rate/2"
     )
+    record_every: StrictInt | None = Field(
+        None, ge=1,
+        description="keep every n-th control sample in the trajectories, >= 1 (metrics use "
+        "all); omit for every sample in Python and at most 20001 rows from `armlab simulate`",
+    )  # fmt: skip
+
+    #: A setting checked against another: (key, the keys it is checked against).  When the
+    #: key of a failed check keeps its default, the message blames the key the user wrote.
+    PARTNERS: ClassVar[dict[str, tuple[str, ...]]] = {
+        "hf_cutoff": ("control_rate",),
+        "transient": ("t_final",),
+        "control_rate": ("dt",),
+        "t_final": ("control_rate",),
+    }
 
     @model_validator(mode="after")
     def _build(self) -> SimSpec:
@@ -358,14 +372,33 @@ class SimSpec(_Section):
         return self
 
     def config(self):
-        """The :class:`~armlab.sim.SimConfig`."""
+        """The :class:`~armlab.sim.SimConfig` (every key but ``record_every``)."""
         from armlab.sim import SimConfig
 
-        data = self.model_dump()
+        data = self.model_dump(exclude={"record_every"})
         try:
             return SimConfig(**{k: float(v) for k, v in data.items()})
         except (ArmlabError, ValueError, TypeError) as exc:
-            raise rebase(exc, data) from None
+            inv = rebase(exc, data)
+            raise self._blame_written(inv) from None
+
+    def _blame_written(self, inv: _Invalid) -> _Invalid:
+        """``inv`` about a default the user never wrote -> about the key they wrote."""
+        key = inv.path[0] if inv.path else None
+        given = self.model_fields_set
+        if key is None or key in given:
+            return inv
+        for partner in self.PARTNERS.get(key, ()):
+            if partner in given:
+                default = type(self).model_fields[key].default
+                value = getattr(self, partner)
+                return _Invalid(
+                    (partner,),
+                    f"conflicts with the default `sim.{key}` = {show(default)} ({inv.detail}); "
+                    f"set `sim.{key}` as well, or change `sim.{partner}`",
+                    value, True,
+                )  # fmt: skip
+        return inv
 
 
 # --------------------------------------------------------------------------- scenario
@@ -479,14 +512,17 @@ class Scenario(BaseModel):
     def simulate(self, **kw: Any):
         """Run the scenario with :func:`armlab.sim.simulate`.
 
-        Keyword arguments go to :func:`~armlab.sim.simulate` (e.g. ``warn=False`` or a
-        different ``config``); ``info`` is merged with ``{"scenario": name}``.
+        Keyword arguments go to :func:`~armlab.sim.simulate` (e.g. ``warn=False``, a
+        different ``config`` or ``raise_on_failure=True``); ``info`` is merged with
+        ``{"scenario": name}``; ``record_every`` defaults to ``sim.record_every`` (1 when
+        omitted).
         """
         from armlab.sim import simulate
 
         run = self.to_run()
         info = {"scenario": self.name, **(kw.pop("info", None) or {})}
         config = kw.pop("config", None) or self.sim_config()
+        kw.setdefault("record_every", self.sim.record_every or 1)
         return simulate(
             run.plant, run.controller, run.reference, run.disturbance,
             q0=run.q0, qd0=run.qd0, seed=run.seed, torque_limit=run.torque_limit,
@@ -529,7 +565,9 @@ class Scenario(BaseModel):
         controller starts its parameter table afresh.  A bad path or value raises
         :class:`~armlab.errors.ScenarioError` naming it.
         """
-        data = self.to_dict()
+        # only the keys that were written: a default stays a default (so that a message
+        # about it can say so, see SimSpec._blame_written)
+        data = _drop_none(self.model_dump(mode="python", exclude_unset=True))
         overrides = dict(overrides)
         new_type = overrides.get("controller.type")
         if new_type is not None and new_type != self.controller.type:
