@@ -25,7 +25,7 @@ from typing import Annotated, Any
 import typer
 
 from armlab.errors import ArmlabError, SamplingWarning
-from armlab.files import atomic_write
+from armlab.files import Terminated, atomic_write
 
 app = typer.Typer(
     name="armlab",
@@ -37,6 +37,17 @@ app = typer.Typer(
 
 #: Exit code of user errors (bad file, bad value, missing file), as click's usage errors.
 EXIT_USER = 2
+#: Exit code of a run that ran but did not finish (diverged, left the state limits); its
+#: files are written (the trajectory up to the failure, metrics.json with the status).
+EXIT_FAILED = 3
+#: Exit code after SIGTERM (128 + 15), as a shell reports it.
+EXIT_TERMINATED = 143
+
+#: Rows of ``timeseries.*`` that ``armlab simulate`` writes at most by default (``--every``
+#: and ``sim.record_every`` choose otherwise): a 20 s run at 10 kHz is written at 1 kHz.
+DEFAULT_MAX_ROWS = 20_001
+#: Samples per line of ``plot.png`` at most (the time series keeps its own stride).
+PLOT_POINTS = 5_000
 
 
 # --------------------------------------------------------------------------- plumbing
@@ -152,31 +163,39 @@ def metrics_document(result) -> dict[str, Any]:
     return _json_safe(
         {
             "scenario": info.get("scenario"),
-            "status": result.message,
+            "status": result.status,
+            "success": result.success,
+            "message": result.message,
             "joints": ["joint 1", "joint 2"],
             "metrics": {k: list(v) for k, v in result.metrics.items()},
             "units": {k: METRIC_UNITS.get(k, "") for k in result.metrics},
             "settings": {
                 k: info.get(k)
-                for k in ("t_final", "dt", "control_rate", "transient", "seed")
+                for k in ("t_final", "dt", "control_rate", "transient", "seed", "record_every")
                 if k in info
             },
-            "note": "NaN values are written as null; *_after metrics use t >= transient",
+            "note": "NaN values are written as null; *_after metrics use t >= transient; "
+            "metrics use every control sample (record_every thins the time series only) "
+            "and are null when the run did not finish",
         }
     )
 
 
-def write_result(result, scenario, out: Path, *, svg: bool = False) -> list[Path]:
-    """Write ``timeseries.csv``, ``metrics.json``, ``scenario.toml`` and ``plot.png``."""
+def write_result(
+    result, scenario, out: Path, *, svg: bool = False, fmt: str = "csv"
+) -> list[Path]:
+    """Write ``timeseries.csv`` (or ``.parquet``), ``metrics.json``, ``scenario.toml`` and
+    ``plot.png``."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
+    series = result.to_parquet if fmt == "parquet" else result.to_csv
     files = [
-        atomic_write(out / "timeseries.csv", result.to_csv),
+        atomic_write(out / f"timeseries.{fmt}", series),
         atomic_text(out / "metrics.json", json.dumps(metrics_document(result), indent=2) + "\n"),
         atomic_text(out / "scenario.toml", scenario.to_toml()),
     ]
-    fig = result.plot()
+    fig = result.thinned(PLOT_POINTS).plot()
     files.append(atomic_write(out / "plot.png", lambda p: fig.savefig(p, dpi=110, format="png")))
     if svg:
         files.append(atomic_write(out / "plot.svg", lambda p: fig.savefig(p, format="svg")))
@@ -270,18 +289,43 @@ def simulate_cmd(
     t_final: Annotated[float | None, typer.Option("--t-final", help="Duration (s).")] = None,
     set_: SetOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No metrics table.")] = False,
+    every: Annotated[
+        int | None,
+        typer.Option("--every", min=1, help="Write every N-th control sample (default: "
+                     "sim.record_every, else at most 20001 rows); metrics use all samples."),
+    ] = None,
+    fmt: Annotated[
+        str, typer.Option("--format", help="Time series file format: csv or parquet.")
+    ] = "csv",
 ) -> None:
-    """Simulate one scenario; write timeseries.csv, metrics.json, scenario.toml and plot.png."""
+    """Simulate one scenario; write timeseries.csv, metrics.json, scenario.toml and plot.png.
+
+    Exit codes: 0 finished, 2 bad input (nothing run), 3 ran but did not finish (diverged
+    or left the state limits; the files hold the run up to the failure).
+    """
+    if fmt not in ("csv", "parquet"):
+        raise ArmlabError(f"--format must be csv or parquet, got {fmt!r}")
     sc = _load(scenario, _parse_set(set_))
     ov = _time_overrides(sc, t_final, control_rate)
     if ov:
         sc = sc.with_overrides(ov)
-    result = sc.simulate()
-    out = _out_dir(out)
-    files = write_result(result, sc, out, svg=svg)
-    if not quiet:
+    n_ctrl = sc.sim_config().n_ctrl
+    stride = every or sc.sim.record_every or max(1, -(-n_ctrl // (DEFAULT_MAX_ROWS - 1)))
+    try:
+        result = sc.simulate(record_every=stride)
+        out = _out_dir(out)
+        files = write_result(result, sc, out, svg=svg, fmt=fmt)
+    except Terminated:
+        _err("error: terminated")
+        raise typer.Exit(EXIT_TERMINATED) from None
+    if not quiet and result.success:
         _metrics_table(result)
     typer.echo(f"wrote {', '.join(f.name for f in files)} to {out}")
+    if not result.success:
+        last = f"t = {result.t[-1]:g} s" if result.t.size else "no sample"
+        _err(f"error: {sc.name}: simulation {result.message}; the files hold the run up to "
+             f"{last} (exit {EXIT_FAILED})")  # fmt: skip
+        raise typer.Exit(EXIT_FAILED)
 
 
 @app.command("animate")

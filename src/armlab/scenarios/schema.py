@@ -38,7 +38,7 @@ from pydantic import (
     model_validator,
 )
 
-from armlab.errors import ArmlabError, ScenarioError
+from armlab.errors import ArmlabError, ParameterError, ScenarioError
 from armlab.model import TwoLinkArm
 
 __all__ = [
@@ -523,11 +523,16 @@ class Scenario(BaseModel):
         info = {"scenario": self.name, **(kw.pop("info", None) or {})}
         config = kw.pop("config", None) or self.sim_config()
         kw.setdefault("record_every", self.sim.record_every or 1)
-        return simulate(
-            run.plant, run.controller, run.reference, run.disturbance,
-            q0=run.q0, qd0=run.qd0, seed=run.seed, torque_limit=run.torque_limit,
-            config=config, info=info, **kw,
-        )  # fmt: skip
+        try:
+            return simulate(
+                run.plant, run.controller, run.reference, run.disturbance,
+                q0=run.q0, qd0=run.qd0, seed=run.seed, torque_limit=run.torque_limit,
+                config=config, info=info, **kw,
+            )  # fmt: skip
+        except ParameterError as exc:  # a reference / disturbance key: say which scenario
+            if str(exc).startswith(("`reference.", "`disturbance.")):
+                raise ScenarioError(f"{self.name}: {exc}") from None
+            raise
 
     # ---------------------------------------------------------------- output
 

@@ -7,6 +7,7 @@ the single run bit for bit.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 import warnings
@@ -438,11 +439,7 @@ def _simulate_group(
         raise NonFiniteDisturbance(exc.arm, exc.joint, exc.time, exc.value,
                                    prefix=names[exc.arm]) from None  # fmt: skip
 
-    from scipy.signal import butter
-
-    sos = np.ascontiguousarray(
-        butter(4, config.hf_cutoff, btype="highpass", fs=config.control_rate, output="sos")
-    )
+    sos = _highpass_sos(config.hf_cutoff, config.control_rate)
     k_after = int(math.ceil(config.transient / period - 1e-9))
     rec = np.zeros((len(L.REC_FIELDS), n_rec, n if n_rec else 0))
     stride = max(record_stride, 1)
@@ -526,6 +523,34 @@ def _check_size(runs: Sequence[Run], config: SimConfig, n_rec: int, limit: Any) 
              "accuracy allows, record fewer samples (`sim.record_every`, `--every`), or raise "
              "the limit"),
     )  # fmt: skip
+
+
+@functools.lru_cache(maxsize=32)
+def _highpass_sos(cutoff: float, rate: float) -> np.ndarray:
+    """4th-order Butterworth high-pass (``hf_share`` metric) as second-order sections.
+
+    Designed by :func:`scipy.signal.butter` once per (cut-off Hz, rate Hz) and kept in the
+    armlab cache folder: importing ``scipy.signal`` takes longer than a short run.
+    """
+    from armlab.files import atomic_write
+    from armlab.sim.kernels import cache_dir
+
+    path = cache_dir() / "filters" / f"butter4_highpass_{cutoff!r}_{rate!r}.npy"
+    try:
+        sos = np.load(path)
+        if sos.shape == (2, 6) and np.all(np.isfinite(sos)):
+            return np.ascontiguousarray(sos, dtype=np.float64)
+    except (OSError, ValueError):
+        pass
+    from scipy.signal import butter
+
+    sos = np.ascontiguousarray(butter(4, cutoff, btype="highpass", fs=rate, output="sos"))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(path, lambda p: np.save(p, sos))
+    except OSError:  # a read-only cache only costs the import next time
+        pass
+    return sos
 
 
 def _columns(objects: Sequence[Any], columns: Any) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -115,10 +115,33 @@ class SimulationResult:
         return pd.DataFrame(self.columns())
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write the signals as CSV (header row of :data:`COLUMNS` names)."""
+        """Write the signals as CSV (header row of :data:`COLUMNS` names).
+
+        Values are written by Arrow's CSV writer in their shortest form that reads back to
+        the same float64 (``nan`` / ``inf`` for non-finite values).
+        """
+        import pyarrow as pa
+        import pyarrow.csv as pcsv
+
         path = Path(path)
-        self.to_pandas().to_csv(path, index=False, float_format="%.10g")
+        table = pa.Table.from_pydict(self.columns())
+        pcsv.write_csv(table, path, pcsv.WriteOptions(quoting_style="none"))
         return path
+
+    def thinned(self, max_points: int) -> SimulationResult:
+        """This result with every k-th sample only, at most ``max_points`` samples (for
+        plots); metrics, status and message are unchanged (they are those of every sample)."""
+        if max_points < 2:
+            raise ValueError(f"`max_points` must be >= 2, got {max_points!r}")
+        step = -(-self.t.size // max_points)
+        if step <= 1:
+            return self
+        arrays = {
+            name: getattr(self, name)[::step]
+            for name in self.__dataclass_fields__
+            if isinstance(getattr(self, name), np.ndarray)
+        }
+        return replace(self, **arrays)
 
     def to_parquet(self, path: str | Path) -> Path:
         """Write the signals as Parquet, with ``info`` in the file metadata."""
