@@ -25,10 +25,10 @@ def test_expand_names():
 def test_comparison_writes_csv_markdown_and_plots(tmp_path, capsys):
     scs = [_short("thesis_dist2"), _short("hold_fixed")]
     md = run_comparison(["smc", "pid_smc", "smc_pe"], scs, tmp_path, progress=True)
-    assert "[6/6] hold_fixed / smc_pe: success" in capsys.readouterr().err
+    assert "[6/6] hold_fixed / smc_pe: finished" in capsys.readouterr().err
     assert md == tmp_path / "comparison.md"
     df = pd.read_csv(tmp_path / "comparison.csv")
-    assert len(df) == 6 and set(df["status"]) == {"success"}
+    assert len(df) == 6 and set(df["status"]) == {"finished"}
     for c in COLUMNS:
         assert f"{c}_1" in df and f"{c}_2" in df
     d2 = df[df["scenario"] == "thesis_dist2"].set_index("controller")

@@ -172,7 +172,8 @@ def test_torque_limit_is_respected():
 def test_divergence_raises_with_time_and_state_and_batch_goes_on():
     wild = make_controller("computed_torque", Kp=(1e6, 1e6), Kd=(1e5, 1e5))
     cfg = SimConfig(t_final=0.5, dt=1e-3, control_rate=1e3, transient=0.0)
-    with pytest.raises(SimulationError, match=r"(diverged|state_limit) at t = [0-9.e-]+ s .*q = \["):
+    failed = r"(diverged|state_limit) at t = [0-9.e-]+ s .*q = \["
+    with pytest.raises(SimulationError, match=failed):
         simulate(TwoLinkArm(), wild, THESIS_SLOW, config=cfg, warn=False, raise_on_failure=True)
     good = make_controller("computed_torque")
     runs = [

@@ -12,6 +12,12 @@ and times unchanged (only its controller table is replaced).  It writes, into ``
   rank;
 * ``<scenario>.png`` -- overlays of the errors (log scale) and torques of all controllers.
 
+``status`` is the run's status text (:mod:`armlab.sim.status`: ``finished``, ``diverged``,
+``state_limit``) and ``message`` its one-line message.  Each run's metrics are computed
+from its full-rate result, which is then dropped: only a thinned copy
+(:data:`OVERLAY_POINTS` samples) is kept for the figure, so memory does not grow with the
+number of runs.
+
 Chattering numbers (torque variation, high-frequency share) are taken after the transient,
 so that the start-up torque steps do not hide the steady behaviour.
 """
@@ -30,7 +36,7 @@ import numpy as np
 from armlab.compare import metrics_extra as mx
 from armlab.control import available, make_controller
 from armlab.control.tuning_rule import rule_params
-from armlab.errors import ParameterError, SamplingWarning, SimulationError
+from armlab.errors import ParameterError, SamplingWarning
 from armlab.files import atomic_write
 
 __all__ = ["COLUMNS", "THESIS_SET", "rule_controller", "run_comparison", "run_one"]
@@ -41,6 +47,9 @@ THESIS_SET = (
     "thesis_dist3", "thesis_parametric", "hold_fixed", "step_setpoint", "p2p_move",
     "payload_05",
 )  # fmt: skip
+
+#: Samples per run kept for the overlay figures (the metrics use every sample).
+OVERLAY_POINTS = 4000
 
 #: Per-joint metrics of ``comparison.csv`` (columns ``<name>_1``, ``<name>_2``) and units.
 COLUMNS: dict[str, str] = {
@@ -86,7 +95,13 @@ def _scenario(item: Any):
 
 
 def run_one(scenario, controller: str) -> tuple[dict[str, Any], Any]:
-    """Run ``controller`` (rule defaults) on ``scenario``; returns (row, result or None)."""
+    """Run ``controller`` (rule defaults) on ``scenario``; returns (row, result).
+
+    ``row["status"]`` and ``row["message"]`` are the run's status text
+    (:mod:`armlab.sim.status`) and message; the metrics are NaN unless it finished.  The
+    result holds every sample (the windowed metrics need them); a caller that keeps many
+    should keep :meth:`~armlab.sim.SimulationResult.thinned` copies.
+    """
     from armlab.sim import simulate
 
     base = scenario.to_run()
@@ -95,24 +110,20 @@ def run_one(scenario, controller: str) -> tuple[dict[str, Any], Any]:
     row: dict[str, Any] = {"scenario": scenario.name, "controller": controller}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SamplingWarning)
-        try:
-            res = simulate(
-                run.plant, run.controller, run.reference, run.disturbance, q0=run.q0,
-                qd0=run.qd0, seed=run.seed, torque_limit=run.torque_limit, config=config,
-                info={"scenario": scenario.name},
-            )  # fmt: skip
-        except SimulationError as exc:
-            res = None
-            row["message"] = str(exc)
+        res = simulate(
+            run.plant, run.controller, run.reference, run.disturbance, q0=run.q0,
+            qd0=run.qd0, seed=run.seed, torque_limit=run.torque_limit, config=config,
+            info={"scenario": scenario.name},
+        )  # fmt: skip
     row["warning"] = "; ".join(str(w.message) for w in caught if w.category is SamplingWarning)
-    row["status"] = "success" if res is not None else "diverged"
-    values = _metrics(res, config.transient) if res is not None else {}
+    row["status"] = res.status
+    row["message"] = res.message
+    values = _metrics(res, config.transient) if res.success else {}
     for key in COLUMNS:
         v = values.get(key, np.full(2, np.nan))
         row[f"{key}_1"], row[f"{key}_2"] = float(v[0]), float(v[1])
     row["stationary_hold"] = bool(values.get("stationary", False))
     row["holds_still"] = bool(values.get("holds_still", False))
-    row.setdefault("message", "success" if res is not None else "")
     return row, res
 
 
@@ -192,8 +203,9 @@ def run_comparison(
             k += 1
             row, res = run_one(sc, name)
             rows.append(row)
-            if res is not None:
-                results[name] = res
+            if res.success:  # keep what the overlay draws, not every sample of every run
+                results[name] = res.thinned(OVERLAY_POINTS)
+            del res
             if progress:
                 err = np.nanmean([row["rms_error_after_1"], row["rms_error_after_2"]])
                 print(f"[{k}/{n_total}] {sc.name} / {name}: {row['status']}, "

@@ -10,6 +10,7 @@ import numpy as np
 
 from armlab.compare import metrics_extra as mx
 from armlab.control import tuning_rule as R
+from armlab.sim.status import FINISHED
 
 FAIRNESS = f"""\
 Every controller runs on the defaults of **one tuning rule**
@@ -115,8 +116,8 @@ def write_markdown(df, names: list[str], scenarios: list, figures: dict[str, str
         out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for _, r in sub.iterrows():
             cells = [str(r["rank"]), f"`{r['controller']}`"]
-            if r["status"] != "success":
-                cells += ["diverged"] + ["-"] * (len(head) - 3)
+            if r["status"] != FINISHED:
+                cells += [str(r["status"])] + ["-"] * (len(head) - 3)
             else:
                 cells += [_pair(r, k) for k in ("rms_error_after", "max_error_after",
                           "max_error", "peak_torque", "control_energy",
@@ -148,8 +149,8 @@ def _holding_summary(df, names: list[str]) -> list[str]:
         cells = []
         for s in scen:
             r = held[(held["scenario"] == s) & (held["controller"] == n)]
-            if r.empty or r.iloc[0]["status"] != "success":
-                cells.append("diverged" if not r.empty else "-")
+            if r.empty or r.iloc[0]["status"] != FINISHED:
+                cells.append(str(r.iloc[0]["status"]) if not r.empty else "-")
                 continue
             r = r.iloc[0]
             v = max(r["hold_qd_rms_1"], r["hold_qd_rms_2"])
@@ -163,14 +164,14 @@ def _rank_summary(df, names: list[str]) -> list[str]:
         "",
         "## Mean rank over the scenarios",
         "",
-        "| controller | mean rank | scenarios run | diverged |",
+        "| controller | mean rank | scenarios run | not finished |",
         "|---|---|---|---|",
     ]
     rows = []
     for n in names:
         sub = df[df["controller"] == n]
         rows.append((float(sub["rank"].mean()), n, len(sub),
-                     int((sub["status"] != "success").sum())))  # fmt: skip
+                     int((sub["status"] != FINISHED).sum())))  # fmt: skip
     for mean, n, k, bad in sorted(rows):
         out.append(f"| `{n}` | {mean:.2f} | {k} | {bad} |")
     return out
