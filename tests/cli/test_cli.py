@@ -171,3 +171,98 @@ def test_console_script_bad_file_has_no_traceback(tmp_path):
 def test_thesis_cases_are_builtin():
     assert set(THESIS_CASES) <= set(builtin_names())
     assert Path(load_scenario("thesis_fast").name) == Path("thesis_fast")
+
+
+# ---- results that tell the truth, any size (issue 9) ------------------------------------
+
+WILD_TOML = """\
+name = "wild"
+[controller]
+type = "computed_torque"
+Kp = [1e6, 1e6]
+Kd = [1e5, 1e5]
+[sim]
+t_final = 0.5
+dt = 1e-3
+control_rate = 1e3
+transient = 0.0
+"""
+
+
+def test_run_that_fails_writes_what_it_has_and_exits_3(tmp_path):
+    from armlab.cli.app import EXIT_FAILED
+    from armlab.sim.status import DIVERGED, STATE_LIMIT
+
+    f = tmp_path / "wild.toml"
+    f.write_text(WILD_TOML)
+    out = tmp_path / "out"
+    res = invoke("simulate", str(f), "--out", str(out))
+    assert res.exit_code == EXIT_FAILED == 3
+    assert sorted(p.name for p in out.iterdir()) == [
+        "metrics.json", "plot.png", "scenario.toml", "timeseries.csv",
+    ]  # fmt: skip
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["status"] in (DIVERGED, STATE_LIMIT) and doc["success"] is False
+    t_fail = float(doc["message"].split("at t = ")[1].split(" s")[0])
+    df = pd.read_csv(out / "timeseries.csv")
+    assert len(df) >= 1 and (df["t"] < t_fail).all() and df[["q1", "q2"]].notna().all().all()
+    err = [x for x in res.stderr.splitlines() if x.startswith("error:")]
+    assert len(err) == 1 and doc["message"] in err[0] and "Traceback" not in res.output
+
+
+@pytest.mark.parametrize(
+    ("sets", "words"),
+    [
+        (["reference.q1='log(t - 2)'"], ["`reference.q1`", "not finite", "t = 0 s"]),
+        (["reference.q1='9**9**9**9'"], ["`reference.q1`", "inf"]),
+        (["disturbance.d1='1/(t - 0.25)'"], ["`disturbance.d1`", "t = 0.25 s"]),
+        (["sim.t_final=1e9"], ["`sim.t_final` = 1e+09 s", "`sim.dt`", "memory", "shorten"]),
+        (["sim.control_rate=10"], ["`sim.control_rate`", "default `sim.hf_cutoff`"]),
+    ],
+)
+def test_inputs_that_cannot_run_exit_2_naming_the_key(tmp_path, sets, words):
+    out = tmp_path / "out"
+    sets = ["sim.t_final=0.5", "sim.transient=0.25", *sets]  # later keys win
+    args = [x for s in sets for x in ("--set", s)]
+    res = invoke("simulate", "thesis_slow_sign", "--out", str(out), *args)
+    assert res.exit_code == 2, res.output
+    err = res.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ")
+    for w in words:
+        assert w in err[0]
+    assert not out.exists()
+
+
+def test_every_and_format(tmp_path):
+    out = tmp_path / "run"
+    res = invoke("simulate", "thesis_slow_sign", "--out", str(out), "--t-final", "0.5",
+                 "--every", "7", "--format", "parquet", "-q")  # fmt: skip
+    assert res.exit_code == 0, res.output
+    df = pd.read_parquet(out / "timeseries.parquet")
+    n = int(0.5 * 10_000)
+    assert len(df) == n // 7 + 1
+    assert df["t"].diff().dropna().round(12).eq(7e-4).all()
+    assert not (out / "timeseries.csv").exists()
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["settings"]["record_every"] == 7
+    # the metrics are those of every sample, whatever the stride
+    full = load_scenario("thesis_slow_sign").with_overrides(
+        {"sim.t_final": 0.5, "sim.transient": 0.25}
+    ).simulate(warn=False)  # fmt: skip
+    assert doc["metrics"]["rms_error"] == pytest.approx(list(full.metrics["rms_error"]))
+    res = invoke("simulate", "thesis_slow_sign", "--out", str(out), "--format", "xlsx")
+    assert res.exit_code == 2 and "--format" in res.stderr
+
+
+def test_default_output_of_a_thesis_run_is_thinned(tmp_path):
+    from armlab.cli.app import DEFAULT_MAX_ROWS
+
+    out = tmp_path / "run"
+    res = invoke("simulate", "thesis_slow_sign", "--out", str(out), "-q")
+    assert res.exit_code == 0, res.output
+    df = pd.read_csv(out / "timeseries.csv")
+    n_ctrl = 20 * 10_000
+    stride = -(-n_ctrl // (DEFAULT_MAX_ROWS - 1))
+    assert len(df) == n_ctrl // stride + 1 <= DEFAULT_MAX_ROWS
+    assert df["t"].iloc[-1] == pytest.approx(20.0)
+    assert (out / "timeseries.csv").stat().st_size < 20e6

@@ -181,9 +181,7 @@ def metrics_document(result) -> dict[str, Any]:
     )
 
 
-def write_result(
-    result, scenario, out: Path, *, svg: bool = False, fmt: str = "csv"
-) -> list[Path]:
+def write_result(result, scenario, out: Path, *, svg: bool = False, fmt: str = "csv") -> list[Path]:
     """Write ``timeseries.csv`` (or ``.parquet``), ``metrics.json``, ``scenario.toml`` and
     ``plot.png``."""
     import matplotlib
@@ -291,8 +289,12 @@ def simulate_cmd(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No metrics table.")] = False,
     every: Annotated[
         int | None,
-        typer.Option("--every", min=1, help="Write every N-th control sample (default: "
-                     "sim.record_every, else at most 20001 rows); metrics use all samples."),
+        typer.Option(
+            "--every",
+            min=1,
+            help="Write every N-th control sample (default: "
+            "sim.record_every, else at most 20001 rows); metrics use all samples.",
+        ),
     ] = None,
     fmt: Annotated[
         str, typer.Option("--format", help="Time series file format: csv or parquet.")
