@@ -130,14 +130,15 @@ class SimulationResult:
 
     def thinned(self, max_points: int) -> SimulationResult:
         """This result with every k-th sample only, at most ``max_points`` samples (for
-        plots); metrics, status and message are unchanged (they are those of every sample)."""
+        plots); metrics, status and message are unchanged (they are those of every sample).
+        The arrays are copies, so the full result can be dropped."""
         if max_points < 2:
             raise ValueError(f"`max_points` must be >= 2, got {max_points!r}")
         step = -(-self.t.size // max_points)
         if step <= 1:
             return self
-        arrays = {
-            name: getattr(self, name)[::step]
+        arrays = {  # copies: a strided view would keep every sample alive
+            name: np.ascontiguousarray(getattr(self, name)[::step])
             for name in self.__dataclass_fields__
             if isinstance(getattr(self, name), np.ndarray)
         }
