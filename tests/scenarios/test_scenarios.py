@@ -117,7 +117,7 @@ BAD = [
     ("[initial]\nq = [0.1]\n", "initial.q", ["2 entries"]),
     ("[initial]\nqd = [0.0, 'a']\n", "initial.qd[1]", ['"a"', "number"]),
     ("[sim]\ncontrol_rate = 3000\n", "sim.control_rate", ["3000", "multiple"]),
-    ("[sim]\nt_final = 1\n", "sim.transient", ["t_final"]),
+    ("[sim]\nt_final = 1\n", "sim.t_final", ["default `sim.transient` = 5.0", "t_final"]),
     ("seed = -1\n", "seed", [">= 0"]),
     ("seed = 1.5\n", "seed", ["integer"]),
     ("torque_limit = [10, 0]\n", "torque_limit", ["> 0"]),

@@ -570,9 +570,11 @@ class Scenario(BaseModel):
         controller starts its parameter table afresh.  A bad path or value raises
         :class:`~armlab.errors.ScenarioError` naming it.
         """
-        # only the keys that were written: a default stays a default (so that a message
-        # about it can say so, see SimSpec._blame_written)
-        data = _drop_none(self.model_dump(mode="python", exclude_unset=True))
+        data = self.to_dict()
+        # the [sim] keys that were never written stay defaults, so that a check between two
+        # of them blames the one that was written (SimSpec._blame_written)
+        given = self.sim.model_fields_set
+        data["sim"] = {k: v for k, v in data.get("sim", {}).items() if k in given}
         overrides = dict(overrides)
         new_type = overrides.get("controller.type")
         if new_type is not None and new_type != self.controller.type:
