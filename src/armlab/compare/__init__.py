@@ -25,6 +25,7 @@ so that the start-up torque steps do not hide the steady behaviour.
 from __future__ import annotations
 
 import dataclasses
+import gc
 import sys
 import warnings
 from collections.abc import Sequence
@@ -214,6 +215,8 @@ def run_comparison(
             png = out / f"{sc.name}.png"
             atomic_write(png, lambda p, r=results, s=sc: plot_overlay(r, s.name, p))
             figures[sc.name] = png.name
+        del results
+        gc.collect()  # a figure is a web of reference cycles: free it before the next runs
     df = pd.DataFrame(rows)
     score = df[["rms_error_after_1", "rms_error_after_2"]].mean(axis=1)
     df["rank"] = score.groupby(df["scenario"]).rank(method="min", na_option="bottom")

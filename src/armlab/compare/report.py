@@ -200,12 +200,11 @@ def _notes(scenarios: list) -> list[str]:
 def plot_overlay(results: dict, title: str, path: Path, *, max_points: int = 4000) -> Path:
     """Errors (log scale) and torques of several results on one figure, saved to ``path``."""
     import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 2, figsize=(13, 8), sharex=True)
-    cmap = plt.get_cmap("tab20")
+    fig = Figure(figsize=(13, 8))  # not pyplot's: nothing global keeps it alive
+    axes = fig.subplots(2, 2, sharex=True)
+    cmap = matplotlib.colormaps["tab20"]
     pooled = []
     for k, (name, res) in enumerate(results.items()):
         step = max(1, res.t.size // max_points)
@@ -233,5 +232,4 @@ def plot_overlay(results: dict, title: str, path: Path, *, max_points: int = 400
                  "after 0.5 s)")  # fmt: skip
     fig.tight_layout()
     fig.savefig(path, dpi=90)
-    plt.close(fig)
     return Path(path)
