@@ -46,8 +46,6 @@ EXIT_TERMINATED = 143
 #: Rows of ``timeseries.*`` that ``armlab simulate`` writes at most by default (``--every``
 #: and ``sim.record_every`` choose otherwise): a 20 s run at 10 kHz is written at 1 kHz.
 DEFAULT_MAX_ROWS = 20_001
-#: Samples per line of ``plot.png`` at most (the time series keeps its own stride).
-PLOT_POINTS = 5_000
 
 
 # --------------------------------------------------------------------------- plumbing
@@ -193,7 +191,7 @@ def write_result(result, scenario, out: Path, *, svg: bool = False, fmt: str = "
         atomic_text(out / "metrics.json", json.dumps(metrics_document(result), indent=2) + "\n"),
         atomic_text(out / "scenario.toml", scenario.to_toml()),
     ]
-    fig = result.thinned(PLOT_POINTS).plot()
+    fig = result.plot()
     files.append(atomic_write(out / "plot.png", lambda p: fig.savefig(p, dpi=110, format="png")))
     if svg:
         files.append(atomic_write(out / "plot.svg", lambda p: fig.savefig(p, format="svg")))

@@ -151,6 +151,20 @@ def _metrics(res, transient: float) -> dict[str, Any]:
     return out
 
 
+def _release_freed_memory() -> None:
+    """Hand the heap freed by the runs back to the system (glibc's ``malloc_trim``), so
+    that what is imported afterwards does not stack on top of it; a no-op elsewhere."""
+    import ctypes
+    import ctypes.util
+
+    gc.collect()
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        libc.malloc_trim(0)
+    except (OSError, AttributeError):  # pragma: no cover - not glibc
+        pass
+
+
 def run_comparison(
     controllers: list[str] | str,
     scenarios: list[str] | str,
@@ -181,8 +195,6 @@ def run_comparison(
     Path
         The written ``comparison.md``.
     """
-    import pandas as pd
-
     from armlab.compare.report import plot_overlay, write_markdown
 
     names = _expand(controllers, "all", available())
@@ -207,6 +219,7 @@ def run_comparison(
             if res.success:  # keep what the overlay draws, not every sample of every run
                 results[name] = res.thinned(OVERLAY_POINTS)
             del res
+            gc.collect()
             if progress:
                 err = np.nanmean([row["rms_error_after_1"], row["rms_error_after_2"]])
                 print(f"[{k}/{n_total}] {sc.name} / {name}: {row['status']}, "
@@ -217,6 +230,9 @@ def run_comparison(
             figures[sc.name] = png.name
         del results
         gc.collect()  # a figure is a web of reference cycles: free it before the next runs
+    _release_freed_memory()
+    import pandas as pd  # only now: its import is a sizeable share of the peak memory
+
     df = pd.DataFrame(rows)
     score = df[["rms_error_after_1", "rms_error_after_2"]].mean(axis=1)
     df["rank"] = score.groupby(df["scenario"]).rank(method="min", na_option="bottom")
