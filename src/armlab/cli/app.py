@@ -424,7 +424,12 @@ def compare_cmd(
 ) -> None:
     """Run several controllers on several scenarios and write a comparison."""
     run_comparison = _feature("armlab.compare", "run_comparison", "compare")
-    path = run_comparison(_names(controllers, "all"), _names(scenarios, "thesis"), _out_dir(out))
+    try:
+        path = run_comparison(_names(controllers, "all"), _names(scenarios, "thesis"),
+                              _out_dir(out))  # fmt: skip
+    except Terminated:
+        _err("error: terminated")
+        raise typer.Exit(EXIT_TERMINATED) from None
     typer.echo(f"wrote {path}")
 
 
