@@ -236,13 +236,15 @@ def test_inputs_that_cannot_run_exit_2_naming_the_key(tmp_path, sets, words):
 def test_every_and_format(tmp_path):
     out = tmp_path / "run"
     res = invoke("simulate", "thesis_slow_sign", "--out", str(out), "--t-final", "0.5",
-                 "--every", "7", "--format", "parquet", "-q")  # fmt: skip
+                 "--every", "7", "--format", "parquet", "--no-plot", "-q")  # fmt: skip
     assert res.exit_code == 0, res.output
+    assert sorted(p.name for p in out.iterdir()) == [
+        "metrics.json", "scenario.toml", "timeseries.parquet",
+    ]  # fmt: skip
     df = pd.read_parquet(out / "timeseries.parquet")
     n = int(0.5 * 10_000)
     assert len(df) == n // 7 + 1
     assert df["t"].diff().dropna().round(12).eq(7e-4).all()
-    assert not (out / "timeseries.csv").exists()
     doc = json.loads((out / "metrics.json").read_text())
     assert doc["settings"]["record_every"] == 7
     # the metrics are those of every sample, whatever the stride

@@ -179,18 +179,22 @@ def metrics_document(result) -> dict[str, Any]:
     )
 
 
-def write_result(result, scenario, out: Path, *, svg: bool = False, fmt: str = "csv") -> list[Path]:
+def write_result(
+    result, scenario, out: Path, *, svg: bool = False, fmt: str = "csv", plot: bool = True
+) -> list[Path]:
     """Write ``timeseries.csv`` (or ``.parquet``), ``metrics.json``, ``scenario.toml`` and
-    ``plot.png``."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
+    (with ``plot``) ``plot.png``."""
     series = result.to_parquet if fmt == "parquet" else result.to_csv
     files = [
         atomic_write(out / f"timeseries.{fmt}", series),
         atomic_text(out / "metrics.json", json.dumps(metrics_document(result), indent=2) + "\n"),
         atomic_text(out / "scenario.toml", scenario.to_toml()),
     ]
+    if not plot:
+        return files
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
     fig = result.plot()
     files.append(atomic_write(out / "plot.png", lambda p: fig.savefig(p, dpi=110, format="png")))
     if svg:
@@ -297,6 +301,9 @@ def simulate_cmd(
     fmt: Annotated[
         str, typer.Option("--format", help="Time series file format: csv or parquet.")
     ] = "csv",
+    plot: Annotated[
+        bool, typer.Option("--plot/--no-plot", help="Write plot.png (most of a run's time).")
+    ] = True,
 ) -> None:
     """Simulate one scenario; write timeseries.csv, metrics.json, scenario.toml and plot.png.
 
@@ -314,7 +321,7 @@ def simulate_cmd(
     try:
         result = sc.simulate(record_every=stride)
         out = _out_dir(out)
-        files = write_result(result, sc, out, svg=svg, fmt=fmt)
+        files = write_result(result, sc, out, svg=svg, fmt=fmt, plot=plot)
     except Terminated:
         _err("error: terminated")
         raise typer.Exit(EXIT_TERMINATED) from None
