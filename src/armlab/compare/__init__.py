@@ -12,6 +12,12 @@ and times unchanged (only its controller table is replaced).  It writes, into ``
   rank;
 * ``<scenario>.png`` -- overlays of the errors (log scale) and torques of all controllers.
 
+``status`` is the run's status text (:mod:`armlab.sim.status`: ``finished``, ``diverged``,
+``state_limit``) and ``message`` its one-line message.  Each run's metrics are computed
+from its full-rate result, which is then dropped: only a thinned copy
+(:data:`OVERLAY_POINTS` samples) is kept for the figure, so memory does not grow with the
+number of runs.
+
 Chattering numbers (torque variation, high-frequency share) are taken after the transient,
 so that the start-up torque steps do not hide the steady behaviour.
 """
@@ -19,6 +25,7 @@ so that the start-up torque steps do not hide the steady behaviour.
 from __future__ import annotations
 
 import dataclasses
+import gc
 import sys
 import warnings
 from collections.abc import Sequence
@@ -30,7 +37,7 @@ import numpy as np
 from armlab.compare import metrics_extra as mx
 from armlab.control import available, make_controller
 from armlab.control.tuning_rule import rule_params
-from armlab.errors import ParameterError, SamplingWarning, SimulationError
+from armlab.errors import ParameterError, SamplingWarning
 from armlab.files import atomic_write
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -45,6 +52,9 @@ THESIS_SET = (
     "thesis_dist3", "thesis_parametric", "hold_fixed", "step_setpoint", "p2p_move",
     "payload_05",
 )  # fmt: skip
+
+#: Samples per run kept for the overlay figures (the metrics use every sample).
+OVERLAY_POINTS = 4000
 
 #: Per-joint metrics of ``comparison.csv`` (columns ``<name>_1``, ``<name>_2``) and units.
 COLUMNS: dict[str, str] = {
@@ -90,7 +100,13 @@ def _scenario(item: Any):
 
 
 def run_one(scenario, controller: str) -> tuple[dict[str, Any], Any]:
-    """Run ``controller`` (rule defaults) on ``scenario``; returns (row, result or None)."""
+    """Run ``controller`` (rule defaults) on ``scenario``; returns (row, result).
+
+    ``row["status"]`` and ``row["message"]`` are the run's status text
+    (:mod:`armlab.sim.status`) and message; the metrics are NaN unless it finished.  The
+    result holds every sample (the windowed metrics need them); a caller that keeps many
+    should keep :meth:`~armlab.sim.SimulationResult.thinned` copies.
+    """
     from armlab.sim import simulate
 
     base = scenario.to_run()
@@ -99,24 +115,20 @@ def run_one(scenario, controller: str) -> tuple[dict[str, Any], Any]:
     row: dict[str, Any] = {"scenario": scenario.name, "controller": controller}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SamplingWarning)
-        try:
-            res = simulate(
-                run.plant, run.controller, run.reference, run.disturbance, q0=run.q0,
-                qd0=run.qd0, seed=run.seed, torque_limit=run.torque_limit, config=config,
-                info={"scenario": scenario.name},
-            )  # fmt: skip
-        except SimulationError as exc:
-            res = None
-            row["message"] = str(exc)
+        res = simulate(
+            run.plant, run.controller, run.reference, run.disturbance, q0=run.q0,
+            qd0=run.qd0, seed=run.seed, torque_limit=run.torque_limit, config=config,
+            info={"scenario": scenario.name},
+        )  # fmt: skip
     row["warning"] = "; ".join(str(w.message) for w in caught if w.category is SamplingWarning)
-    row["status"] = "success" if res is not None else "diverged"
-    values = _metrics(res, config.transient) if res is not None else {}
+    row["status"] = res.status
+    row["message"] = res.message
+    values = _metrics(res, config.transient) if res.success else {}
     for key in COLUMNS:
         v = values.get(key, np.full(2, np.nan))
         row[f"{key}_1"], row[f"{key}_2"] = float(v[0]), float(v[1])
     row["stationary_hold"] = bool(values.get("stationary", False))
     row["holds_still"] = bool(values.get("holds_still", False))
-    row.setdefault("message", "success" if res is not None else "")
     return row, res
 
 
@@ -141,6 +153,20 @@ def _metrics(res, transient: float) -> dict[str, Any]:
         out["hold_error_band"] = hj["error_band"]
         out["holds_still"] = hj["holds_still"]
     return out
+
+
+def _release_freed_memory() -> None:
+    """Hand the heap freed by the runs back to the system (glibc's ``malloc_trim``), so
+    that what is imported afterwards does not stack on top of it; a no-op elsewhere."""
+    import ctypes
+    import ctypes.util
+
+    gc.collect()
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        libc.malloc_trim(0)
+    except (OSError, AttributeError):  # pragma: no cover - not glibc
+        pass
 
 
 def run_comparison(
@@ -173,8 +199,6 @@ def run_comparison(
     Path
         The written ``comparison.md``.
     """
-    import pandas as pd
-
     from armlab.compare.report import write_markdown
 
     names = _expand(controllers, "all", available())
@@ -196,8 +220,10 @@ def run_comparison(
             k += 1
             row, res = run_one(sc, name)
             rows.append(row)
-            if res is not None:
-                results[name] = res
+            if res.success:  # keep what the overlay draws, not every sample of every run
+                results[name] = res.thinned(OVERLAY_POINTS)
+            del res
+            gc.collect()
             if progress:
                 err = np.nanmean([row["rms_error_after_1"], row["rms_error_after_2"]])
                 print(f"[{k}/{n_total}] {sc.name} / {name}: {row['status']}, "
@@ -208,6 +234,11 @@ def run_comparison(
             png = out / f"{sc.name}.png"
             atomic_write(png, lambda p, r=results, s=sc: plot_overlay(r, s.name, p))
             figures[sc.name] = png.name
+        del results
+        gc.collect()  # a figure is a web of reference cycles: free it before the next runs
+    _release_freed_memory()
+    import pandas as pd  # only now: its import is a sizeable share of the peak memory
+
     df = pd.DataFrame(rows)
     score = df[["rms_error_after_1", "rms_error_after_2"]].mean(axis=1)
     df["rank"] = score.groupby(df["scenario"]).rank(method="min", na_option="bottom")
