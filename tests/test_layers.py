@@ -31,6 +31,8 @@ GUI = ("matplotlib", "rich", "typer")
 
 #: Known lazy uses of an edge package by the core, each a convenience method.
 ALLOWED = {("sim/result.py", "armlab.plots.result")}
+#: Terminal output a study prints only when asked (``progress=True``), imported on use.
+LAZY_GUI = {("batch/sweep.py", "rich.progress"), ("batch/sweep.py", "rich.console")}
 
 
 def _unit(rel: Path) -> str:
@@ -74,7 +76,8 @@ def violations(unit: str) -> list[str]:
             target = top[1] if top[0] == "armlab" and len(top) > 1 else None
             where = f"armlab/{rel.as_posix()}:{line} imports {module}"
             if top[0] in GUI and unit not in EDGE:
-                bad.append(where)
+                if not (lazy and (rel.as_posix(), module) in LAZY_GUI):
+                    bad.append(where)
             elif target is None or target == unit:
                 continue
             elif unit in CORE and target in STUDIES + EDGE:
@@ -91,11 +94,7 @@ def violations(unit: str) -> list[str]:
 
 @pytest.mark.parametrize(
     "unit",
-    [*CORE, "compare",
-     pytest.param("batch", marks=pytest.mark.xfail(
-         reason="batch/summary.py draws figures (to move to plots/sweep.py) and batch/sweep.py "
-                "imports rich for its progress display")),
-     "plots", "report", "cli"],
+    [*CORE, "compare", "batch", "plots", "report", "cli"],
 )  # fmt: skip
 def test_dependencies_point_one_way(unit):
     assert violations(unit) == []

@@ -25,7 +25,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
-from scipy import signal
 
 from armlab.errors import ParameterError
 
@@ -307,6 +306,8 @@ def hf_filter_sos(dt: float, f_cut: float = 10.0) -> np.ndarray:
             f"`f_cut` must lie in (0, {0.5 * fs!r}) Hz (below Nyquist for dt = {dt!r} s), "
             f"got {f_cut!r}"
         )
+    from scipy import signal  # imported on use: scipy.signal takes ~1 s to import
+
     return signal.butter(HF_FILTER_ORDER, fc, btype="highpass", fs=fs, output="sos")
 
 
@@ -345,6 +346,8 @@ def hf_torque_share(t: np.ndarray, tau: np.ndarray, f_cut: float = 10.0) -> np.n
     t, dt = _time(t)
     tau = _joint("tau", tau, t.size)
     sos = hf_filter_sos(dt, f_cut)
+    from scipy import signal
+
     y = signal.sosfilt(sos, tau, axis=0)
     total = np.sum(tau**2, axis=0)
     high = np.sum(y**2, axis=0)

@@ -7,7 +7,7 @@ parameters, how their laws are compiled into the loop) must reproduce bit for bi
 Made from the ``src/`` of commit ``9a2cc79965002ca3a9bb03428b55d16ca6deb4f5``
 ("sim.status: the status texts of a run, defined once"; the script warns when ``src/``
 differs from it) on an x86-64 host with FMA and AVX-512 (512-bit vectors),
-numba 0.68.1, NumPy and SciPy of ``/work/main/.venv``.  Run it again only to start a new
+numba 0.68.1, NumPy and SciPy of the project virtual environment.  Run it again only to start a new
 record under a new file name (it will not overwrite one without ``--force``), never to
 make a failing comparison pass::
 

@@ -261,7 +261,7 @@ def compile_disturbances(
     dists: Sequence[Disturbance], *, h: float, n_steps: int
 ) -> CompiledDisturbances:
     """Compile one :class:`Disturbance` per arm for a run of ``n_steps`` RK4 steps of ``h`` s."""
-    from armlab.sim import loop as L
+    from armlab.disturbance import layout as L
 
     first: dict[int, int] = {}
     index = np.empty(len(dists), dtype=np.int64)

@@ -87,12 +87,18 @@ def _title(result: SimulationResult) -> str:
     return " - ".join(parts)
 
 
-def _figure(nrows: int, ncols: int, figsize, sharex: bool = True):
+def _figure(nrows: int, ncols: int, figsize, sharex: bool = True, fixed: bool = False):
+    """A figure of ``nrows`` x ``ncols`` axes; ``fixed`` places them by fixed margins
+    instead of matplotlib's constrained layout (which is most of a save's time)."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=figsize, layout="constrained")
-    axes = fig.subplots(nrows, ncols, sharex=sharex, squeeze=False)
-    return fig, axes
+    if not fixed:
+        fig = Figure(figsize=figsize, layout="constrained")
+        return fig, fig.subplots(nrows, ncols, sharex=sharex, squeeze=False)
+    fig = Figure(figsize=figsize)
+    grid = {"left": 0.08, "right": 0.98, "bottom": 0.06, "top": 0.93, "hspace": 0.3,
+            "wspace": 0.22}  # fmt: skip
+    return fig, fig.subplots(nrows, ncols, sharex=sharex, squeeze=False, gridspec_kw=grid)
 
 
 def plot_result(result: SimulationResult, degrees: bool = True) -> Figure:
@@ -109,7 +115,7 @@ def plot_result(result: SimulationResult, degrees: bool = True) -> Figure:
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = _figure(4, 2, (11.0, 9.0))
+    fig, ax = _figure(4, 2, (11.0, 9.0), fixed=True)
     t = result.t
     phi = np.asarray(result.info.get("boundary", [np.nan, np.nan]), dtype=float)
     u = _unit(degrees)

@@ -97,6 +97,7 @@ def _loop_sources_digest() -> str:
     if _loop_digest is None:
         root = Path(__file__).resolve().parents[1]
         files = [root / "sim" / "loop.py", root / "sim" / "rk4.py", root / "model" / "dynamics.py",
+                 root / "disturbance" / "layout.py",
                  *sorted(root.joinpath("numerics").glob("*.py"))]  # fmt: skip
         h = hashlib.sha1()
         for f in files:

@@ -30,6 +30,26 @@ import math
 import numpy as np
 from numba import njit, prange, types
 
+from armlab.disturbance.layout import (
+    D_CONST,
+    D_GAU_HOLD,
+    D_GAU_MU,
+    D_GAU_SD,
+    D_SIN_A,
+    D_SIN_P,
+    D_SIN_W,
+    D_STEP_T,
+    D_STEP_V,
+    D_TAB,
+    D_UNI_HI,
+    D_UNI_HOLD,
+    D_UNI_LO,
+    F_GAU,
+    F_SIN,
+    F_STEP,
+    F_TAB,
+    F_UNI,
+)  # fmt: skip
 from armlab.model.dynamics import accel
 from armlab.numerics.fastmath import clip, fmax, sincos
 from armlab.numerics.rng import hash_normal, hash_uniform
@@ -50,18 +70,6 @@ ACC_FIELDS = (
 )  # fmt: skip
 A_SUM_E2, A_MAX_E, A_SUM_E2_AFTER, A_MAX_E_AFTER, A_SUM_ABS_E, A_SUM_T_ABS_E = range(6)
 A_SUM_TAU2, A_PEAK_TAU, A_SUM_DTAU, A_SUM_HP2, A_LAST_OUTSIDE = range(6, 11)
-
-# Rows of the per-joint disturbance parameters, ``dpar[row, joint, arm]``.
-DIST_FIELDS = (
-    "table_scale", "const", "step_time", "step_value", "sin_amp", "sin_omega", "sin_phase",
-    "uniform_low", "uniform_high", "uniform_hold", "normal_mean", "normal_std", "normal_hold",
-)  # fmt: skip
-(
-    D_TAB, D_CONST, D_STEP_T, D_STEP_V, D_SIN_A, D_SIN_W, D_SIN_P,
-    D_UNI_LO, D_UNI_HI, D_UNI_HOLD, D_GAU_MU, D_GAU_SD, D_GAU_HOLD,
-) = range(13)  # fmt: skip
-# Which kinds a batch uses, ``dflags[kind]``.
-F_TAB, F_STEP, F_SIN, F_UNI, F_GAU = range(5)
 
 # Status codes of ``status[arm]``.
 OK, NONFINITE, LIMIT = 0, 1, 2
