@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import linecache
 import re
 from pathlib import Path
 
@@ -17,8 +18,12 @@ def test_readme_python_blocks_run(tmp_path, monkeypatch):
     assert len(blocks) >= 2
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
-    for code in blocks:
-        exec(compile(code, str(README), "exec"), namespace)  # noqa: S102 - our own README
+    for k, code in enumerate(blocks):
+        # each block under a name of its own, in linecache as a notebook keeps its cells:
+        # a controller's law is read back from its source
+        name = f"<README.md block {k}>"
+        linecache.cache[name] = (len(code), None, code.splitlines(True), name)
+        exec(compile(code, name, "exec"), namespace)  # noqa: S102 - our own README
     assert (tmp_path / "run.csv").exists() and (tmp_path / "run.png").exists()
     # the first block: the parametric test with disturbance set 2 at 10 kHz
     res = namespace["res"]
@@ -29,6 +34,14 @@ def test_readme_python_blocks_run(tmp_path, monkeypatch):
     # the batch block: one row per mass, in the order given
     out = namespace["out"]
     assert out.metrics["max_error_after"].shape == (4, 2)
+    # the own-controller block: registered by name, and it tracks
+    from armlab.control import make_controller
+    from armlab.sim import SimConfig, simulate
+    from armlab.trajectory import THESIS_SLOW
+
+    mine = simulate(namespace["TwoLinkArm"](), make_controller("my_smc"), THESIS_SLOW,
+                    config=SimConfig(t_final=6.0, transient=5.0), warn=False)  # fmt: skip
+    assert mine.success and np.all(mine.metrics["max_error_after"] < 1e-3)
 
 
 def test_readme_scenario_example_loads_and_runs(tmp_path):
