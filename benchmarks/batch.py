@@ -36,6 +36,7 @@ from armlab.errors import SamplingWarning
 from armlab.model import TwoLinkArm
 from armlab.numerics.target import vector_width_bits
 from armlab.sim import Run, SimConfig, simulate_batch
+from armlab.sim.kernels import GENERIC_MAX_ARMS
 from armlab.trajectory import THESIS_SLOW
 
 
@@ -178,7 +179,7 @@ def main() -> None:
     print(f"machine: {os.cpu_count()} cores, numba {numba.__version__}, "
           f"{numba.get_num_threads()} threads, {vector_width_bits()}-bit vectors; "
           f"run = {args.t_final:g} s at dt = {cfg.dt:g} s ({steps} arm-steps per arm)")  # fmt: skip
-    simulate_batch(runs_for(8, smc), cfg, warn=False)
+    simulate_batch(runs_for(GENERIC_MAX_ARMS + 1, smc), cfg, warn=False)  # the inlined loop
     straightforward(np.full(4, 0.7), 10, cfg.dt, np.empty(4))
     print("arm-steps/s; 'loop' times the compiled loop alone, 'call' the whole simulate_batch")
     print(f"{'N':>8s} {'armlab loop':>12s} {'armlab call':>12s} {'straightforward':>16s} "
@@ -217,7 +218,7 @@ def main() -> None:
     for name in available():
         ctrl = make_controller(name)
         runs = [Run(controller=ctrl, reference=THESIS_SLOW)] * 10_000
-        simulate_batch(runs[:8], cfg, warn=False)
+        simulate_batch(runs[: GENERIC_MAX_ARMS + 1], cfg, warn=False)
         t = min(time_batch(runs, cfg)[1] for _ in range(2))
         print(f"{name:18s} {10_000 * steps / t:26.4g}")
     print("float32: not offered (the loop is float64 only)")
