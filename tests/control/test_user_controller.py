@@ -9,6 +9,7 @@ import linecache
 import re
 import shutil
 import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
@@ -235,3 +236,24 @@ def test_a_file_that_does_not_run_names_its_line(tmp_path):
     path.write_text("x = 1\ny = undefined_name + 1\n")
     with pytest.raises(ParameterError, match="line 2: NameError"):
         load_controller_file(path)
+
+
+def test_a_compilation_is_announced_once(tmp_path, monkeypatch):
+    """The CLI sets ``kernels.on_compile`` to print what it compiles (a law not in the
+    cache); each message comes once per process."""
+    from armlab.sim import kernels
+
+    heard: list[str] = []
+    monkeypatch.setattr(kernels, "on_compile", heard.append)
+    path = tmp_path / "announced.py"
+    src = EXAMPLE.read_text().replace('"exp_reaching"', '"announced"')
+    fresh = 1 + (time.time_ns() % 10**9) * 1e-18  # a source no cache has seen
+    path.write_text(src.replace("c.p.k[j] * s", f"c.p.k[j] * s * {fresh!r}"))
+    load_controller_file(path)
+    run = Run(controller=make_controller("announced"), reference=Setpoint(0.1, 0.1))
+    cfg = SimConfig(t_final=0.01, transient=0.0)
+    simulate_batch([run], cfg, warn=False)
+    simulate_batch([run], cfg, warn=False)
+    assert [m for m in heard if "announced" in m] == [
+        "compiling the law of `announced` (first use; cached for next time)"
+    ]

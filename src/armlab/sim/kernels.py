@@ -162,8 +162,8 @@ def law_fn(W, i, t, Tc):
 
 
 def law_module(compiled: Any) -> pytypes.ModuleType:
-    """The generated module of a :class:`~armlab.control.base.CompiledLaw` (or of a plain
-    numba law in the loop's form, used as it is)."""
+    """The generated module of a :class:`~armlab.control.base.CompiledLaw`: ``law`` (to
+    inline) and ``law_fn`` (compiled alone, for the generic loop)."""
     if compiled in _laws:
         return _laws[compiled]
     from armlab.sim import lawgen
@@ -179,10 +179,9 @@ def law_module(compiled: Any) -> pytypes.ModuleType:
         _digest_value(name, value, seen, h)
     import armlab.sim.law_helpers as helpers
 
-    _digest_function(helpers.nominal_torque.py_func, seen, h)
-    for f in (helpers.nominal_gravity, helpers.nominal_friction, helpers.nominal_solve,
-              helpers.nominal_regressor, helpers.nominal_mass_times):  # fmt: skip
-        _digest_function(f.py_func, seen, h)
+    for name in sorted(vars(helpers)):  # every helper the template imports, and theirs
+        if name.startswith("nominal_"):
+            _digest_function(getattr(helpers, name).py_func, seen, h)
     h.update(_loop_sources_digest().encode())
     digest = h.hexdigest()[:16]
     stem = f"law_{cls.__name__}_{digest}"

@@ -367,18 +367,15 @@ class _Rewriter:
         if _is_attr(a, self.ctx) and a.attr in MEASURED:
             row, step = MEASURED[a.attr]
             return [_w(row + step * k) for k in range(n)]
-        if isinstance(a, ast.Attribute) and _is_attr(a.value, self.ctx, "p"):
-            spec = self.params.get(a.attr)
-            if spec is not None and spec.kind == "joint":
-                self.info.params_read.setdefault(a.attr, a.lineno)
-                row = self.layout.params[a.attr][0]
-                return [_w(L._CP + row + k) for k in range(n)]
-        if isinstance(a, ast.Attribute) and _is_attr(a.value, self.ctx, "x"):
-            spec = self.states.get(a.attr)
-            if spec is not None and spec.kind == "joint":
-                self.info.states_read.setdefault(a.attr, a.lineno)
-                row = self.layout.states[a.attr][0]
-                return [_w(L._CS + row + k) for k in range(n)]
+        for group, specs, rows, base, book in (
+            ("p", self.params, self.layout.params, L._CP, self.info.params_read),
+            ("x", self.states, self.layout.states, L._CS, self.info.states_read),
+        ):  # a declared per-joint parameter or state, whole
+            if isinstance(a, ast.Attribute) and _is_attr(a.value, self.ctx, group):
+                spec = specs.get(a.attr)
+                if spec is not None and spec.kind == "joint":
+                    book.setdefault(a.attr, a.lineno)
+                    return [_w(base + rows[a.attr][0] + k) for k in range(n)]
         # anything else: a scalar expression used for every joint
         return [self.expr(a, env) for _ in range(n)]
 
