@@ -247,7 +247,7 @@ def test_a_compilation_is_announced_once(tmp_path, monkeypatch):
     monkeypatch.setattr(kernels, "on_compile", heard.append)
     path = tmp_path / "announced.py"
     src = EXAMPLE.read_text().replace('"exp_reaching"', '"announced"')
-    fresh = 1 + (time.time_ns() % 10**9) * 1e-18  # a source no cache has seen
+    fresh = 1 + (time.time_ns() % 10**9) * 1e-12  # a source no cache has seen
     path.write_text(src.replace("c.p.k[j] * s", f"c.p.k[j] * s * {fresh!r}"))
     load_controller_file(path)
     run = Run(controller=make_controller("announced"), reference=Setpoint(0.1, 0.1))
