@@ -598,20 +598,26 @@ def sweep_cmd(
 @app.command("check-controller")
 @_handled
 def check_controller_cmd(
-    file: Annotated[Path, typer.Argument(help="A Python file defining controller(s).")],
+    file: Annotated[
+        Path, typer.Argument(help="A Python file defining controller(s), or a registered name.")
+    ],
     fast: Annotated[
         bool, typer.Option("--fast", help="Skip the simulations of the thesis cases.")
     ] = False,
 ) -> None:
-    """Check the controllers of FILE: declaration, law, and behaviour on the thesis cases.
+    """Check the controllers of FILE (or a registered controller by name): declaration, law,
+    and behaviour on the thesis cases.
 
     Prints one line per finding; exit code 0 when there is none, 1 when there are
     findings, 2 when the file cannot be loaded.
     """
-    from armlab.control import check_controller
+    from armlab.control import available, check_controller, controller_class
     from armlab.control.loader import load_controller_file
 
-    classes = load_controller_file(file)
+    if not file.exists() and str(file) in available():
+        classes = [controller_class(str(file))]
+    else:
+        classes = load_controller_file(file)
     bad = 0
     for cls in classes:
         report = check_controller(cls, simulate=not fast)

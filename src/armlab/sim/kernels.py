@@ -291,7 +291,7 @@ def kernel(compiled: Any, n_arms: int) -> Callable[..., None]:
         def run_inline(*args: Any) -> None:
             if not loop.run_batch.signatures and not _cached(loop.__name__.split(".")[-1],
                                                              "run_batch"):  # fmt: skip
-                _announce(f"the batch loop of `{name}` (15-20 s)")
+                _announce(f"the batch loop of `{name}`")
             loop.run_batch(*args, 0)
 
         return run_inline
@@ -320,7 +320,7 @@ def _compile_generic(generic: pytypes.ModuleType, args: tuple) -> None:
     dispatcher = generic.run_batch
     if sig not in [tuple(s) for s in dispatcher.signatures]:
         if not _cached(generic.__name__.split(".")[-1], "run_batch"):
-            _announce("the loop shared by all laws (once per install)")
+            _announce("the loop shared by all laws")
         dispatcher.disable_compile(False)
         dispatcher.compile(sig)
     # no further specialisations: a law passed in must convert to the function type,
