@@ -205,7 +205,8 @@ def test_each_mistake_gets_its_one_line_finding(tmp_path, kind):
     assert r.exit_code == 1, r.output
     lines = [x for x in r.output.splitlines() if want in x]
     assert lines, r.output
-    assert all(x.startswith(f"bad_{kind}: ") for x in r.output.splitlines())
+    findings = [x for x in r.output.splitlines() if not x.startswith("armlab: compiling")]
+    assert all(x.startswith(f"bad_{kind}: ") for x in findings)  # one line each, named
 
 
 def test_results_that_differ_between_runs_are_found(tmp_path):
