@@ -1,0 +1,297 @@
+"""The Optuna driver of ``armlab tune``: ask a batch of trials, simulate, tell, resume.
+
+Storage is Optuna's RDB storage in ``DIR/study.db`` (SQLite), so a killed study continues
+with ``resume=True`` and several processes work on one study (``workers``).  Each step:
+
+1. under a file lock (``DIR/ask.lock``), count the COMPLETE and RUNNING trials and ask
+   ``min(batch, trials - complete - running)`` new ones (the sampler's constant liar /
+   population lets several be asked at once); each records its process id;
+2. simulate every asked trial on the whole ensemble in **one**
+   :func:`~armlab.sim.simulate_batch` call (trials x members runs, the members' plants,
+   references and disturbance seeds equal for every trial: common random numbers);
+3. store per trial its constraint values (user attribute ``constraints``, and Optuna's
+   constraints, which TPE and NSGA-II handle as constraints), then its value(s).
+
+The sampler works on an in-memory copy of the study (each process its own, refreshed
+from ``study.db`` with the trials other processes finished); ``study.db`` is the record:
+a trial is written there when asked (RUNNING, with its parameters and process id) and
+when told (its constraints, values and state).  Going through Optuna's RDB ``ask`` /
+``tell`` instead costs about 60 SQL statements a trial (0.25 s on the 2-core machine),
+more than the simulation of a small ensemble.
+
+Counting: the budget is ``trials`` COMPLETE trials.  A trial left RUNNING by a process
+that no longer runs (killed) is marked FAIL with user attribute ``interrupted`` and its
+parameters are enqueued again (user attribute ``retry_of``), so it is run once more and
+counted once.  A run that diverges gives its member the value ``inf`` and violates the
+``finished`` constraint; the trial is still COMPLETE (it was evaluated).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import socket
+import time
+import warnings
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from armlab.errors import ArmlabError
+
+__all__ = ["DB", "STUDY_NAME", "ResumeError", "Worker", "open_storage", "recover", "sampler_for"]
+
+DB = "study.db"
+STUDY_NAME = "armlab"
+LOCK = "ask.lock"
+
+
+class ResumeError(ArmlabError, ValueError):
+    """The output folder holds another tune study, or one without ``--resume``."""
+
+
+def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
+    # WAL: readers do not block the writer (several processes on one study);
+    # synchronous=OFF: a commit does not wait for the disk.  A killed process loses
+    # nothing committed (only an operating-system crash could), and each commit costs
+    # about 4 ms instead of 10 on the development machine.
+    cur = dbapi_connection.cursor()
+    cur.execute("PRAGMA journal_mode=WAL")
+    cur.execute("PRAGMA synchronous=OFF")
+    cur.close()
+
+
+def open_storage(out: Path):
+    """The RDB storage of ``out/study.db`` (SQLite in WAL mode; waits up to 120 s for a
+    lock)."""
+    import optuna
+    from sqlalchemy import event
+
+    url = f"sqlite:///{(Path(out) / DB).resolve()}"
+    storage = optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 120}})
+    event.listen(storage.engine, "connect", _sqlite_pragmas)
+    storage.engine.dispose()  # the connections made so far did not run the pragmas
+    return storage
+
+
+@contextlib.contextmanager
+def ask_lock(out: Path) -> Iterator[None]:
+    """An exclusive lock on ``out/ask.lock`` (released when the process dies)."""
+    with open(Path(out) / LOCK, "a+") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _constraints(trial) -> list[float]:
+    return list(trial.user_attrs.get("constraints", [1.0]))
+
+
+def _new_constraints() -> bool:
+    """Optuna >= 5 reads constraints set on the trial (``Trial.set_constraint``)."""
+    import optuna
+
+    return hasattr(optuna.trial.Trial, "set_constraint")
+
+
+def sampler_for(study, seed_offset: int = 0):
+    """The Optuna sampler of ``study.sampler`` (seeded; constraints where it takes them:
+    TPE and NSGA-II, through ``Trial.set_constraint`` or, before Optuna 5,
+    ``constraints_func``)."""
+    import optuna
+
+    seed = study.seed + seed_offset
+    name = study.chosen_sampler
+    extra = {} if _new_constraints() else {"constraints_func": _constraints}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        if name == "tpe":
+            return optuna.samplers.TPESampler(seed=seed, multivariate=True, constant_liar=True,
+                                              **extra)  # fmt: skip
+        if name == "cmaes":
+            return optuna.samplers.CmaEsSampler(seed=seed)
+        if name == "nsga2":
+            return optuna.samplers.NSGAIISampler(seed=seed, population_size=max(2, study.batch),
+                                                 **extra)  # fmt: skip
+        return optuna.samplers.RandomSampler(seed=seed)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def recover(storage, study_id: int, n_dims: int) -> list[int]:
+    """Mark the RUNNING trials of dead local processes FAIL (``interrupted``) and enqueue
+    their parameters again; returns the numbers of the trials re-enqueued.
+
+    Call it under :func:`ask_lock`: a trial without a process id then belongs to a process
+    that died while asking.
+    """
+    import optuna
+    from optuna.trial import TrialState
+
+    host = socket.gethostname()
+    again = []
+    stale = []
+    for t in storage.get_all_trials(study_id, deepcopy=False, states=(TrialState.RUNNING,)):
+        w = t.user_attrs.get("worker")
+        if w is None or (w.get("host") == host and not _alive(int(w.get("pid", -1)))):
+            stale.append(t)
+    if not stale:
+        return again
+    study = optuna.load_study(study_name=STUDY_NAME, storage=storage)
+    for t in stale:
+        storage.set_trial_user_attr(t._trial_id, "interrupted", True)
+        storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+        if len(t.params) == n_dims:
+            study.enqueue_trial(dict(t.params), user_attrs={"retry_of": t.number},
+                                skip_if_exists=False)  # fmt: skip
+            again.append(t.number)
+    return again
+
+
+@dataclass
+class Worker:
+    """One process's share of a study: ask, simulate, tell until the budget is met.
+
+    Attributes
+    ----------
+    timings : dict
+        Seconds spent in ``loop`` (the compiled loop), ``simulate`` (the whole
+        ``simulate_batch`` calls), ``tuner`` (asking, telling, storage) and ``wall``.
+    """
+
+    study: Any  # TuneStudy
+    space: Any  # SearchSpace
+    ensemble: Any  # Ensemble
+    out: Path
+    budget: int
+    threads: int | None = None
+    seed_offset: int = 0
+    progress: Callable[[int, int, float | None], None] | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+    n_told: int = 0
+
+    @property
+    def constraint_names(self) -> list[str]:
+        """One name per constraint value: ``c0 ...``, then ``finished``."""
+        return [f"c{k}: {c.label}" for k, c in enumerate(self.study.constraints)] + [
+            "finished"
+        ]
+
+    def run(self) -> None:
+        """Work until ``budget`` trials are COMPLETE (or asked by other processes)."""
+        import optuna
+        from optuna.trial import TrialState
+
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        db_study = optuna.load_study(study_name=STUDY_NAME, storage=open_storage(self.out))
+        db = db_study._storage  # Optuna's caching wrapper: reads only new/unfinished trials
+        sid = db_study._study_id
+        mem = optuna.create_study(directions=[d.name.lower() for d in db_study.directions],
+                                  sampler=sampler_for(self.study, self.seed_offset))  # fmt: skip
+        mirrored: set[int] = set()
+        dists = self.space.distributions()
+        me = {"pid": os.getpid(), "host": socket.gethostname()}
+        t = {"loop": 0.0, "simulate": 0.0, "tuner": 0.0}
+        t_start = time.perf_counter()
+        first = True
+        while True:
+            t0 = time.perf_counter()
+            with ask_lock(self.out):
+                if first:
+                    recover(db, sid, len(dists))
+                    first = False
+                trials = db.get_all_trials(sid, deepcopy=False)
+                for tr in trials:  # what other processes finished, for the sampler
+                    if tr.state.is_finished() and tr._trial_id not in mirrored:
+                        mirrored.add(tr._trial_id)
+                        mem.add_trial(tr)
+                states = [tr.state for tr in trials]
+                complete = states.count(TrialState.COMPLETE)
+                running = states.count(TrialState.RUNNING)
+                k = min(self.study.batch, self.budget - complete - running)
+                if k <= 0:
+                    t["tuner"] += time.perf_counter() - t0
+                    break
+                waiting = [tr for tr in trials if tr.state == TrialState.WAITING]
+                asked = []  # (db trial id, in-memory trial)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    for tr in waiting[:k]:  # re-runs of interrupted trials first
+                        if db.set_trial_state_values(tr._trial_id, TrialState.RUNNING):
+                            db.set_trial_user_attr(tr._trial_id, "worker", me)
+                            mem.enqueue_trial(dict(tr.params), skip_if_exists=False)
+                            asked.append((tr._trial_id, mem.ask(dists)))
+                    while len(asked) < k:
+                        mt = mem.ask(dists)
+                        ft = optuna.trial.create_trial(
+                            state=TrialState.RUNNING, params=mt.params, distributions=dists,
+                            user_attrs={"worker": me},
+                        )  # fmt: skip
+                        asked.append((db.create_new_trial(sid, template_trial=ft), mt))
+                mirrored.update(tid for tid, _ in asked)
+            points = [self.space.controller_params(mt.params) for _, mt in asked]
+            t1 = time.perf_counter()
+            t["tuner"] += t1 - t0
+            try:
+                res = self._simulate(points)
+            except BaseException:
+                for tid, _ in asked:  # not evaluated: leave nothing RUNNING behind
+                    with contextlib.suppress(Exception):
+                        db.set_trial_state_values(tid, TrialState.FAIL)
+                raise
+            t2 = time.perf_counter()
+            t["simulate"] += t2 - t1
+            t["loop"] += res.timings.get("loop", 0.0)
+            self._tell(mem, db, asked, res)
+            t["tuner"] += time.perf_counter() - t2
+            self.n_told += len(asked)
+            if self.progress is not None:
+                self.progress(complete + len(asked), self.budget, None)
+        t["wall"] = time.perf_counter() - t_start
+        self.timings = t
+
+    def _simulate(self, points):
+        from armlab.sim import simulate_batch
+
+        runs, configs = self.ensemble.trial_runs(points)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return simulate_batch(runs, configs, threads=self.threads, warn=False)
+
+    def _tell(self, mem, db, asked, res) -> None:
+        """Store each trial's constraints and values: in the sampler's in-memory copy
+        (``tell``) and in the RDB storage (one transaction per attribute and the state)."""
+        from optuna.trial import TrialState
+
+        from armlab.tune.objective import evaluate
+
+        n = len(self.ensemble)
+        new = _new_constraints()
+        for i, (tid, mt) in enumerate(asked):
+            sl = slice(i * n, (i + 1) * n)
+            metrics = {k: v[sl] for k, v in res.metrics.items()}
+            ev = evaluate(self.study, metrics, res.success[sl], self.ensemble.group,
+                          self.ensemble.group_names)  # fmt: skip
+            cons = [float(c) for c in ev["constraints"]]
+            values = [float(v) for v in ev["values"]]
+            mt.set_user_attr("constraints", cons)
+            db.set_trial_user_attr(tid, "constraints", cons)
+            if new:  # else the sampler's constraints_func reads the user attribute
+                for name, c in zip(self.constraint_names, cons, strict=True):
+                    mt.set_constraint(name, c)
+            # Optuna's own list format, read by both versions' samplers and ``constraints``
+            db.set_trial_system_attr(tid, "constraints", cons)
+            mem.tell(mt, values if self.study.multi else values[0])
+            db.set_trial_state_values(tid, TrialState.COMPLETE, values)
