@@ -1,7 +1,7 @@
 """The ``armlab`` command: files in, files out.
 
 Commands: ``scenarios``, ``controllers``, ``metrics``, ``show``, ``simulate``, ``animate``,
-``reproduce``, ``compare`` and ``sweep``.  The listings print a table on a terminal, plain
+``reproduce``, ``compare``, ``sweep`` and ``tune``.  The listings print a table on a terminal, plain
 tab-separated lines in a pipe and JSON with ``--json`` (:mod:`armlab.cli.listing`).  Every
 command checks its inputs and its output path before it simulates or writes anything
 (:mod:`armlab.cli.checks`).  Every user error (an :class:`~armlab.errors.ArmlabError`, a
@@ -593,6 +593,62 @@ def sweep_cmd(
     _controller_files(controller_file)
     path = run_sweep(study, out, workers=workers, scheduler=scheduler, resume=resume)
     typer.echo(f"wrote {path}")
+
+
+@app.command("tune")
+@_handled
+def tune_cmd(
+    study: Annotated[Path, typer.Argument(help="A tune study TOML file (docs/tuning.md).")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (study.db, results).")],
+    trials: Annotated[
+        int | None, typer.Option("--trials", min=1, help="Trials to complete in all "
+                                 "(default: the study's `trials`).")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", min=1, help="Local processes working on the "
+                                 "study at once (one study.db).")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="Not available for tune yet: run "
+                                 "`armlab tune --resume` on each machine instead.")
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Continue the study in OUT (interrupted trials "
+                           "run again).")
+    ] = False,
+    progress: Annotated[bool, typer.Option(help="Print a line per batch of trials.")] = True,
+    controller_file: ControllerFileOpt = None,
+) -> None:
+    """Tune a controller's gains over an ensemble of scenarios with Optuna.
+
+    Writes OUT/study.db (Optuna RDB storage: resumable, shared by several processes), then
+    best.toml, best.json, trials.csv, validation.csv (held-out ensemble), convergence.png,
+    importances and, with several objectives, pareto.csv / pareto.png, and report.md.
+    """
+    tune = _feature("armlab.tune", "tune", "tune")
+    if scheduler is not None:
+        raise ArmlabError("--scheduler is not available for `armlab tune`; start "
+                          "`armlab tune STUDY --out DIR --resume` in several processes "
+                          "instead (they share DIR/study.db)")  # fmt: skip
+    if not study.is_file():
+        raise ArmlabError(f"{study}: no such tune study file")
+    checks.check_out_dir(out)
+    _controller_files(controller_file)
+    try:
+        result = tune(study, out, trials=trials, workers=workers, resume=resume,
+                      progress=progress)  # fmt: skip
+    except Terminated:
+        _err("error: terminated")
+        raise typer.Exit(EXIT_TERMINATED) from None
+    best = result.best or {}
+    if best.get("values") is not None:
+        vals = ", ".join(f"{v:.6g}" for v in best["values"])
+        held = best.get("validation_values")
+        held_txt = f", held-out {', '.join(f'{v:.6g}' for v in held)}" if held else ""
+        typer.echo(f"best trial {best['number']}: objective {vals}{held_txt}")
+    elif best.get("note"):
+        _err(f"warning: {best['note']}")
+    typer.echo(f"{result.n_complete} trials complete; wrote {out / 'report.md'}")
 
 
 @app.command("check-controller")
