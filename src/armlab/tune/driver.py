@@ -104,7 +104,7 @@ def sampler_for(study, seed_offset: int = 0):
     ``constraints_func``)."""
     import optuna
 
-    seed = study.seed + seed_offset
+    seed = (study.seed + seed_offset) % 2**32
     name = study.chosen_sampler
     extra = {} if _new_constraints() else {"constraints_func": _constraints}
     with warnings.catch_warnings():
@@ -198,8 +198,12 @@ class Worker:
         db_study = optuna.load_study(study_name=STUDY_NAME, storage=open_storage(self.out))
         db = db_study._storage  # Optuna's caching wrapper: reads only new/unfinished trials
         sid = db_study._study_id
+        # a resumed (or second) process must not draw the first one's random points again:
+        # its seed depends on the trials there are when it starts
+        n0 = len(db.get_all_trials(sid, deepcopy=False))
+        offset = (7919 * self.seed_offset + 104729 * n0) % 2**31
         mem = optuna.create_study(directions=[d.name.lower() for d in db_study.directions],
-                                  sampler=sampler_for(self.study, self.seed_offset))  # fmt: skip
+                                  sampler=sampler_for(self.study, offset))  # fmt: skip
         mirrored: set[int] = set()
         dists = self.space.distributions()
         me = {"pid": os.getpid(), "host": socket.gethostname()}
@@ -231,8 +235,14 @@ class Worker:
                     for tr in waiting[:k]:  # re-runs of interrupted trials first
                         if db.set_trial_state_values(tr._trial_id, TrialState.RUNNING):
                             db.set_trial_user_attr(tr._trial_id, "worker", me)
-                            mem.enqueue_trial(dict(tr.params), skip_if_exists=False)
-                            asked.append((tr._trial_id, mem.ask(dists)))
+                            fixed = tr.system_attrs.get("fixed_params", tr.params)
+                            mem.enqueue_trial(dict(fixed), skip_if_exists=False)
+                            mt = mem.ask(dists)
+                            for name, dist in dists.items():  # the record gets its params
+                                db.set_trial_param(tr._trial_id, name,
+                                                   dist.to_internal_repr(mt.params[name]),
+                                                   dist)  # fmt: skip
+                            asked.append((tr._trial_id, mt))
                     while len(asked) < k:
                         mt = mem.ask(dists)
                         ft = optuna.trial.create_trial(
