@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from armlab.errors import ArmlabError
+from armlab.tune.records import bulk_available, complete_trials, create_running
 
 __all__ = ["DB", "STUDY_NAME", "ResumeError", "Worker", "open_storage", "recover", "sampler_for"]
 
@@ -181,6 +182,7 @@ class Worker:
     progress: Callable[[int, int, float | None], None] | None = None
     timings: dict[str, float] = field(default_factory=dict)
     n_told: int = 0
+    bulk: bool = False
 
     @property
     def constraint_names(self) -> list[str]:
@@ -204,6 +206,9 @@ class Worker:
         offset = (7919 * self.seed_offset + 104729 * n0) % 2**31
         mem = optuna.create_study(directions=[d.name.lower() for d in db_study.directions],
                                   sampler=sampler_for(self.study, offset))  # fmt: skip
+        raw = getattr(db, "_backend", db)
+        bulk = bulk_available(raw)
+        self.bulk = bulk
         mirrored: set[int] = set()
         dists = self.space.distributions()
         me = {"pid": os.getpid(), "host": socket.gethostname()}
@@ -243,8 +248,13 @@ class Worker:
                                                    dist.to_internal_repr(mt.params[name]),
                                                    dist)  # fmt: skip
                             asked.append((tr._trial_id, mt))
-                    while len(asked) < k:
-                        mt = mem.ask(dists)
+                    fresh = [mem.ask(dists) for _ in range(k - len(asked))]
+                if bulk and fresh:
+                    ids = create_running(raw, sid, [mt.params for mt in fresh], dists,
+                                         {"worker": me})  # fmt: skip
+                    asked += list(zip(ids, fresh, strict=True))
+                else:
+                    for mt in fresh:
                         ft = optuna.trial.create_trial(
                             state=TrialState.RUNNING, params=mt.params, distributions=dists,
                             user_attrs={"worker": me},
@@ -264,7 +274,7 @@ class Worker:
             t2 = time.perf_counter()
             t["simulate"] += t2 - t1
             t["loop"] += res.timings.get("loop", 0.0)
-            self._tell(mem, db, asked, res)
+            self._tell(mem, db, raw if bulk else None, asked, res)
             t["tuner"] += time.perf_counter() - t2
             self.n_told += len(asked)
             if self.progress is not None:
@@ -280,15 +290,17 @@ class Worker:
             warnings.simplefilter("ignore")
             return simulate_batch(runs, configs, threads=self.threads, warn=False)
 
-    def _tell(self, mem, db, asked, res) -> None:
+    def _tell(self, mem, db, raw, asked, res) -> None:
         """Store each trial's constraints and values: in the sampler's in-memory copy
-        (``tell``) and in the RDB storage (one transaction per attribute and the state)."""
+        (``tell``) and in the RDB storage (one transaction for the batch with ``raw``,
+        else Optuna's public calls)."""
         from optuna.trial import TrialState
 
         from armlab.tune.objective import evaluate
 
         n = len(self.ensemble)
         new = _new_constraints()
+        done = []
         for i, (tid, mt) in enumerate(asked):
             sl = slice(i * n, (i + 1) * n)
             metrics = {k: v[sl] for k, v in res.metrics.items()}
@@ -297,11 +309,16 @@ class Worker:
             cons = [float(c) for c in ev["constraints"]]
             values = [float(v) for v in ev["values"]]
             mt.set_user_attr("constraints", cons)
-            db.set_trial_user_attr(tid, "constraints", cons)
             if new:  # else the sampler's constraints_func reads the user attribute
                 for name, c in zip(self.constraint_names, cons, strict=True):
                     mt.set_constraint(name, c)
-            # Optuna's own list format, read by both versions' samplers and ``constraints``
-            db.set_trial_system_attr(tid, "constraints", cons)
             mem.tell(mt, values if self.study.multi else values[0])
+            # Optuna's own list format of constraints, read by both versions' samplers
+            done.append((tid, values, {"constraints": cons}, {"constraints": cons}))
+        if raw is not None:
+            complete_trials(raw, done)
+            return
+        for tid, values, user, system in done:
+            db.set_trial_user_attr(tid, "constraints", user["constraints"])
+            db.set_trial_system_attr(tid, "constraints", system["constraints"])
             db.set_trial_state_values(tid, TrialState.COMPLETE, values)
