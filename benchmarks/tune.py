@@ -69,6 +69,8 @@ def main() -> None:
         print(f"  tuner          {t['tuner']:7.2f} s  {100 * t['tuner'] / wall:5.1f} %  "
               f"(sampler, SQLite storage)")
         print(f"  other          {wall - t['simulate'] - t['tuner']:7.2f} s  (checks, ensemble)")
+        print(f"  loop share of the optimisation alone (ask/simulate/tell, {t['wall']:.2f} s): "
+              f"{100 * t['loop'] / t['wall']:.1f} %")
 
         t1 = time.perf_counter()
         ostudy = optuna.load_study(study_name=STUDY_NAME, storage=open_storage(tmp / "run"))
