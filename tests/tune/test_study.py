@@ -72,3 +72,18 @@ def test_search_space_errors(tmp_path, params, match):
     data["params"] = params
     with pytest.raises(ScenarioError, match=match):
         search_space(parse_tune_study(data))
+
+
+def test_the_shipped_example_is_a_valid_study():
+    from armlab.tune import example_path, prepare
+
+    prep = prepare(example_path())
+    assert len(prep.space.dimensions) == 6
+    assert len(prep.ensemble) == 64
+    # common random numbers: a trial changes the controllers only
+    runs, _ = prep.ensemble.trial_runs([prep.space.controller_params(
+        {d.name: d.low for d in prep.space.dimensions})])  # fmt: skip
+    base = prep.ensemble.runs
+    assert all(a.plant is b.plant and a.seed == b.seed and a.disturbance is b.disturbance
+               for a, b in zip(runs, base, strict=True))  # fmt: skip
+    assert runs[0].controller.K == (1.0, 1.0)

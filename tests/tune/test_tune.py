@@ -97,3 +97,13 @@ def test_cli_refuses_an_existing_study_without_resume(single, tmp_path):
     assert "--resume" in r.output
     r = CliRunner().invoke(app, ["tune", str(tmp_path / "nope.toml"), "--out", str(out)])
     assert r.exit_code == 2 and "no such tune study file" in r.output
+
+
+@pytest.mark.parametrize("sampler", ["cmaes", "random"])
+def test_other_samplers_complete_the_budget(tmp_path, sampler):
+    text = write_study(tmp_path, trials=8, batch=4, sampler=sampler).read_text()
+    text = text[: text.index("[[constraints]]")]  # CMA-ES takes no constraints
+    study = tmp_path / "nc.toml"
+    study.write_text(text)
+    result = tune(study, tmp_path / "out", report=False)
+    assert result.n_complete == 8

@@ -299,7 +299,8 @@ class Worker:
         from armlab.tune.objective import evaluate
 
         n = len(self.ensemble)
-        new = _new_constraints()
+        # CMA-ES and random sampling take no constraints: they are only recorded
+        new = _new_constraints() and self.study.chosen_sampler in ("tpe", "nsga2")
         done = []
         for i, (tid, mt) in enumerate(asked):
             sl = slice(i * n, (i + 1) * n)
