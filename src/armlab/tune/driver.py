@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from armlab.errors import ArmlabError
-from armlab.tune.records import bulk_available, complete_trials, create_running
+from armlab.tune.records import bulk_available, complete_trials, count_states, create_running
 
 __all__ = ["DB", "STUDY_NAME", "ResumeError", "Worker", "open_storage", "recover", "sampler_for"]
 
@@ -215,25 +215,34 @@ class Worker:
         t = {"loop": 0.0, "simulate": 0.0, "tuner": 0.0}
         t_start = time.perf_counter()
         first = True
+        known = -1  # finished trials of study.db this process has seen (own ones included)
         while True:
             t0 = time.perf_counter()
             with ask_lock(self.out):
                 if first:
                     recover(db, sid, len(dists))
                     first = False
-                trials = db.get_all_trials(sid, deepcopy=False)
-                for tr in trials:  # what other processes finished, for the sampler
-                    if tr.state.is_finished() and tr._trial_id not in mirrored:
-                        mirrored.add(tr._trial_id)
-                        mem.add_trial(tr)
-                states = [tr.state for tr in trials]
-                complete = states.count(TrialState.COMPLETE)
-                running = states.count(TrialState.RUNNING)
+                # one count query; the trials themselves are read only when another
+                # process finished some or some wait to be re-run
+                counts = count_states(raw, sid) if bulk else None
+                finished = sum(n for s, n in (counts or {}).items() if s.is_finished())
+                waiting = []
+                if counts is None or counts.get(TrialState.WAITING, 0) or finished > known:
+                    trials = db.get_all_trials(sid, deepcopy=False)
+                    for tr in trials:  # what other processes finished, for the sampler
+                        if tr.state.is_finished() and tr._trial_id not in mirrored:
+                            mirrored.add(tr._trial_id)
+                            mem.add_trial(tr)
+                    states = [tr.state for tr in trials]
+                    counts = {s: states.count(s) for s in set(states)}
+                    known = sum(1 for s in states if s.is_finished())
+                    waiting = [tr for tr in trials if tr.state == TrialState.WAITING]
+                complete = counts.get(TrialState.COMPLETE, 0)
+                running = counts.get(TrialState.RUNNING, 0)
                 k = min(self.study.batch, self.budget - complete - running)
                 if k <= 0:
                     t["tuner"] += time.perf_counter() - t0
                     break
-                waiting = [tr for tr in trials if tr.state == TrialState.WAITING]
                 asked = []  # (db trial id, in-memory trial)
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
@@ -277,6 +286,7 @@ class Worker:
             self._tell(mem, db, raw if bulk else None, asked, res)
             t["tuner"] += time.perf_counter() - t2
             self.n_told += len(asked)
+            known += len(asked)
             if self.progress is not None:
                 self.progress(complete + len(asked), self.budget, None)
         t["wall"] = time.perf_counter() - t_start

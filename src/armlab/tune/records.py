@@ -17,7 +17,7 @@ import json
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["bulk_available", "complete_trials", "create_running"]
+__all__ = ["bulk_available", "complete_trials", "count_states", "create_running"]
 
 
 def _models():
@@ -125,5 +125,19 @@ def complete_trials(storage: Any, results: Sequence[tuple[int, Sequence[float], 
     except BaseException:
         session.rollback()
         raise
+    finally:
+        session.close()
+
+
+def count_states(storage: Any, study_id: int) -> dict[Any, int]:
+    """``{TrialState: number of trials}`` of the study, in one query."""
+    from sqlalchemy import func
+
+    m = _models()
+    session = storage.scoped_session()
+    try:
+        rows = session.query(m.TrialModel.state, func.count(m.TrialModel.trial_id)).filter(
+            m.TrialModel.study_id == study_id).group_by(m.TrialModel.state).all()  # fmt: skip
+        return {state: int(n) for state, n in rows}
     finally:
         session.close()
