@@ -107,3 +107,19 @@ def test_other_samplers_complete_the_budget(tmp_path, sampler):
     study.write_text(text)
     result = tune(study, tmp_path / "out", report=False)
     assert result.n_complete == 8
+
+
+def test_best_toml_alone_matches_armlab_simulate(single, tmp_path):
+    from typer.testing import CliRunner
+
+    from armlab.cli.app import app
+
+    out, _ = single
+    best = json.loads((out / "best.json").read_text())
+    r = CliRunner().invoke(app, ["simulate", str(out / "best.toml"), "--out",
+                                 str(tmp_path / "run"), "--no-plot", "-q"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    got = json.loads((tmp_path / "run" / "metrics.json").read_text())["metrics"]
+    assert got["rms_error_after"] == best["scenario_alone"]["metrics"]["rms_error_after"]
+    value = max(got["rms_error_after"]) + 1e-5 * max(got["torque_variation"])
+    assert abs(value - best["scenario_alone"]["values"][0]) <= 1e-12

@@ -162,6 +162,7 @@ def write_report(prep, ostudy, out: Path) -> tuple[list[Path], dict[str, Any]]:
         {f"controller.{k}": list(v) if isinstance(v, tuple) else v for k, v in params.items()}
     )
     files.append(atomic_text(out / "best.toml", base.to_toml()))
+    alone = _alone(st, base)
     bdir = out / "best"
     bdir.mkdir(exist_ok=True)
     mrows = []
@@ -191,6 +192,7 @@ def write_report(prep, ostudy, out: Path) -> tuple[list[Path], dict[str, Any]]:
         "validation_constraints": dict(zip(cons_labels, held[0]["constraints"], strict=False))
         if held else None,
         "scenario": "best.toml",
+        "scenario_alone": alone,
         "members": "best/members.csv",
         "replay": "armlab simulate DIR/best/member_NNNN.toml --out RUN; the objective is "
                   "the risk measure over the members of the metrics in RUN/metrics.json",
@@ -238,6 +240,25 @@ def write_report(prep, ostudy, out: Path) -> tuple[list[Path], dict[str, Any]]:
                                                           len(done), int(feasible.sum()),
                                                           trials)))  # fmt: skip
     return files, best
+
+
+def _alone(st, scenario) -> dict[str, Any]:
+    """``best.toml`` run alone (as ``armlab simulate`` runs it): its metrics and each
+    objective's value for it (the risk measure of a one-member ensemble is its value)."""
+    from armlab.tune.objective import member_values
+
+    res = scenario.simulate(warn=False, record_every=max(1, scenario.sim_config().n_ctrl))
+    m = {k: np.asarray(v, dtype=float)[None, :] for k, v in res.metrics.items()}
+    ok = np.array([res.success])
+    return {
+        "file": "best.toml",
+        "status": res.status,
+        "values": [float(member_values(m, o.terms, o.joints, ok)[0])
+                   for o in st.objective_list],  # fmt: skip
+        "metrics": {k: [float(x) for x in v] for k, v in res.metrics.items()},
+        "note": "armlab simulate DIR/best.toml gives these metrics; the study's objective is "
+                "over the training members (best/member_NNNN.toml), not this one scenario",
+    }
 
 
 def _importances(ostudy, m: int) -> list[dict[str, float]]:

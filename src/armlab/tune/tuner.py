@@ -66,6 +66,8 @@ def prepare(study: str | Path, source: str | None = None) -> Prepared:
 
     path = Path(study)
     st, text = load_tune_study(path)
+    if st.name is None:
+        st = st.model_copy(update={"name": path.stem})
     src = source or f"tune study {str(path)!r}"
     space = search_space(st, src)
     ens = build_ensemble(st, path.parent, source=src)
