@@ -87,3 +87,31 @@ def test_sigkill_then_resume_counts_each_trial_once(tmp_path):
     # no trial evaluated twice: the COMPLETE trials' parameter sets are all different
     keys = {tuple(sorted(t.params.items())) for t in complete}
     assert len(keys) == BUDGET
+
+
+def test_an_error_mid_batch_then_resume_in_the_same_process(tmp_path, monkeypatch):
+    from armlab.tune import driver
+
+    study = write_study(tmp_path, trials=12, batch=4, peak=200.0)
+    real = driver.Worker._simulate
+    calls = {"n": 0}
+
+    def failing(self, points):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(self, points)
+
+    monkeypatch.setattr(driver.Worker, "_simulate", failing)
+    with pytest.raises(KeyboardInterrupt):
+        tune(study, tmp_path / "out", report=False)
+    result = tune(study, tmp_path / "out", resume=True, report=False)
+    assert result.n_complete == 12
+    db = f"sqlite:///{tmp_path / 'out' / 'study.db'}"
+    trials = optuna.load_study(study_name=STUDY_NAME, storage=db).trials
+    interrupted = [t for t in trials if t.user_attrs.get("interrupted")]
+    assert len(interrupted) == 4
+    for t in interrupted:
+        again = [c for c in trials if c.user_attrs.get("retry_of") == t.number]
+        assert len(again) == 1 and again[0].state == TrialState.COMPLETE
+        assert again[0].params == t.params

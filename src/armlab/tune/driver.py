@@ -135,8 +135,9 @@ def recover(storage, study_id: int, n_dims: int) -> list[int]:
     """Mark the RUNNING trials of dead local processes FAIL (``interrupted``) and enqueue
     their parameters again; returns the numbers of the trials re-enqueued.
 
-    Call it under :func:`ask_lock`: a trial without a process id then belongs to a process
-    that died while asking.
+    Call it under :func:`ask_lock` when a process starts working: a trial without a
+    process id then belongs to a process that died while asking, and a trial of this very
+    process was left by an error in an earlier call.
     """
     import optuna
     from optuna.trial import TrialState
@@ -146,7 +147,10 @@ def recover(storage, study_id: int, n_dims: int) -> list[int]:
     stale = []
     for t in storage.get_all_trials(study_id, deepcopy=False, states=(TrialState.RUNNING,)):
         w = t.user_attrs.get("worker")
-        if w is None or (w.get("host") == host and not _alive(int(w.get("pid", -1)))):
+        pid = int(w.get("pid", -1)) if w else -1
+        # this process has nothing in flight when it starts: its own RUNNING trials are
+        # left by an error in an earlier call (Python API)
+        if w is None or (w.get("host") == host and (pid == os.getpid() or not _alive(pid))):
             stale.append(t)
     if not stale:
         return again
@@ -273,13 +277,9 @@ class Worker:
             points = [self.space.controller_params(mt.params) for _, mt in asked]
             t1 = time.perf_counter()
             t["tuner"] += t1 - t0
-            try:
-                res = self._simulate(points)
-            except BaseException:
-                for tid, _ in asked:  # not evaluated: leave nothing RUNNING behind
-                    with contextlib.suppress(Exception):
-                        db.set_trial_state_values(tid, TrialState.FAIL)
-                raise
+            # an error or Ctrl-C here leaves the batch RUNNING: the next start (--resume)
+            # finds them stale and runs them again, as after a kill
+            res = self._simulate(points)
             t2 = time.perf_counter()
             t["simulate"] += t2 - t1
             t["loop"] += res.timings.get("loop", 0.0)
