@@ -115,3 +115,13 @@ def test_an_error_mid_batch_then_resume_in_the_same_process(tmp_path, monkeypatc
         again = [c for c in trials if c.user_attrs.get("retry_of") == t.number]
         assert len(again) == 1 and again[0].state == TrialState.COMPLETE
         assert again[0].params == t.params
+
+
+def test_two_processes_complete_exactly_the_budget(tmp_path):
+    study = write_study(tmp_path, trials=40, batch=2, peak=200.0)
+    result = tune(study, tmp_path / "out", workers=2, report=False)
+    assert result.n_complete == 40
+    db = f"sqlite:///{tmp_path / 'out' / 'study.db'}"
+    trials = optuna.load_study(study_name=STUDY_NAME, storage=db).trials
+    assert [t.state for t in trials] == [TrialState.COMPLETE] * 40
+    assert sorted(t.number for t in trials) == list(range(40))

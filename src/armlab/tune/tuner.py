@@ -80,8 +80,6 @@ def prepare(study: str | Path, source: str | None = None) -> Prepared:
 
 def _check_out(out: Path, prep: Prepared, resume: bool) -> bool:
     """Check the folder; True when it holds this study (to resume)."""
-    from armlab.files import atomic_text  # noqa: F401 - same folder rules as the sweeps
-
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ArmlabError(f"--out {out}: exists and is not a folder")
