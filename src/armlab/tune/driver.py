@@ -14,10 +14,12 @@ with ``resume=True`` and several processes work on one study (``workers``).  Eac
 
 The sampler works on an in-memory copy of the study (each process its own, refreshed
 from ``study.db`` with the trials other processes finished); ``study.db`` is the record:
-a trial is written there when asked (RUNNING, with its parameters and process id) and
-when told (its constraints, values and state).  Going through Optuna's RDB ``ask`` /
-``tell`` instead costs about 60 SQL statements a trial (0.25 s on the 2-core machine),
-more than the simulation of a small ensemble.
+a batch is written there in one transaction when asked (RUNNING trials with their
+parameters and process id) and in one when told (constraints, values, state), see
+:mod:`armlab.tune.records`.  Going through Optuna's RDB ``ask`` / ``tell`` instead costs
+about 60 SQL statements a trial (0.25 s on the 2-core machine), more than the simulation
+of a 64-run ensemble.  A process that starts seeds its sampler with the number of trials
+already in the study, so that a resumed study does not draw its first points again.
 
 Counting: the budget is ``trials`` COMPLETE trials.  A trial left RUNNING by a process
 that no longer runs (killed) is marked FAIL with user attribute ``interrupted`` and its
