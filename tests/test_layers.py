@@ -25,7 +25,7 @@ PKG = Path(__file__).resolve().parents[1] / "src" / "armlab"
 
 CORE = ("errors", "files", "expr", "numerics", "model", "trajectory", "disturbance", "control",
         "sim", "metrics", "scenarios")  # fmt: skip
-STUDIES = ("compare", "batch")
+STUDIES = ("compare", "batch", "tune")
 EDGE = ("plots", "report", "cli")
 GUI = ("matplotlib", "rich", "typer")
 
@@ -94,7 +94,7 @@ def violations(unit: str) -> list[str]:
 
 @pytest.mark.parametrize(
     "unit",
-    [*CORE, "compare", "batch", "plots", "report", "cli"],
+    [*CORE, "compare", "batch", "tune", "plots", "report", "cli"],
 )  # fmt: skip
 def test_dependencies_point_one_way(unit):
     assert violations(unit) == []
