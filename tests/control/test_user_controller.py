@@ -172,6 +172,8 @@ MISTAKES = {
     "random": ("import numpy as np\n",
                "        c.tau[j] = c.p.K[j] * e + 0.01 * np.random.random()", None),
     "no_citation": ("", None, "citation"),
+    "numba_typing": ("", "        c.s[j] = e.real.nope",
+                     "Unknown attribute 'nope' of type float64"),
 }
 
 
@@ -216,9 +218,11 @@ def test_results_that_differ_between_runs_are_found(tmp_path):
     assert any(f.check in ("determinism", "batch") for f in report.findings), str(report)
 
 
-def test_findings_name_the_line_of_the_law(tmp_path):
-    path = _mistake_file(tmp_path, "undeclared_state")
-    (line_no,) = [k + 1 for k, x in enumerate(path.read_text().splitlines()) if "memory" in x]
+@pytest.mark.parametrize(("kind", "word"), [("undeclared_state", "memory"),
+                                            ("numba_typing", "nope")])  # fmt: skip
+def test_findings_name_the_line_of_the_law(tmp_path, kind, word):
+    path = _mistake_file(tmp_path, kind)
+    (line_no,) = [k + 1 for k, x in enumerate(path.read_text().splitlines()) if word in x]
     r = invoke("check-controller", path)
     assert f"{path.resolve()}:{line_no}:" in r.output, r.output
 

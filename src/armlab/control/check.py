@@ -224,11 +224,8 @@ def _law(cls, inst, rep: Report):
                          f"initial_state(): it is always 0")  # fmt: skip
     try:
         law_module(inst.compiled_law())
-    except Exception as exc:  # noqa: BLE001 - numba's typing errors are many classes
-        msg = str(exc).strip().splitlines()
-        first_line = next((m for m in msg if m.strip()), type(exc).__name__)
-        where = _numba_line(str(exc), fname)
-        rep.add("compile", f"{fname}{where}: numba cannot compile the law: {first_line}")
+    except lawgen.LawError as exc:  # numba's typing error, on the law's line
+        rep.add("compile", str(exc))
         return None
     return gen.info
 
@@ -259,13 +256,6 @@ def _check_global(name: str, value: Any, fname: str | None, rep: Report) -> None
     rep.add("law", f"{fname}: the law reads `{name}` ({type(value).__name__}); compiled "
                    f"code can only read numbers, tuples of numbers, modules and numba "
                    f"functions")  # fmt: skip
-
-
-def _numba_line(msg: str, fname: str | None) -> str:
-    if not fname:
-        return ""
-    m = re.search(re.escape(fname) + r'", line (\d+)', msg)
-    return f":{m.group(1)}" if m else ""
 
 
 def _methods(cls) -> Iterable[tuple[str, Any]]:

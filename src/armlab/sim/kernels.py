@@ -196,10 +196,32 @@ def law_module(compiled: Any) -> pytypes.ModuleType:
     _write(path, src)
     if f"armlab_kernels.{stem}" not in sys.modules and not _cached(stem, "law_fn"):
         _announce(f"the law of `{cls.name}`")
-    module = _load(path, f"armlab_kernels.{stem}", gen.globals)
+    try:
+        module = _load(path, f"armlab_kernels.{stem}", gen.globals)
+    except Exception as exc:  # numba's typing errors: one line naming the law's line
+        from numba.core.errors import NumbaError
+
+        if not isinstance(exc, NumbaError):
+            raise
+        raise lawgen.LawError(_numba_message(str(exc), gen.filename, path)) from None
     module.__armlab_info__ = gen.info  # type: ignore[attr-defined]
     _laws[compiled] = module
     return module
+
+
+def _numba_message(msg: str, law_file: str, generated: Path) -> str:
+    """numba's message about a generated law as one line: the law's file and line and
+    the reason (``Unknown attribute 'x' of type float64``, ...)."""
+    import re
+
+    from armlab.sim import lawgen
+
+    parts = [m.strip() for m in msg.splitlines() if m.strip()]
+    reason = next((m for m in parts[1:] if not m.startswith(("File ", "During:"))), parts[0])
+    found = re.search(re.escape(generated.name) + r'", line (\d+)', msg)
+    line = lawgen.law_line(str(generated), int(found.group(1))) if found else None
+    where = f"{law_file}:{line}" if line else law_file
+    return f"{where}: numba cannot compile the law: {reason}"
 
 
 def _loop_for(law_mod: pytypes.ModuleType) -> pytypes.ModuleType:

@@ -36,6 +36,7 @@ import math
 import textwrap
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from armlab.control.params import N_NOMINAL_ROWS, Layout, ParamSpec, StateSpec
@@ -144,11 +145,39 @@ def generate(
         body=body, decorator_list=[], returns=None, type_params=[],
     )  # fmt: skip
     module = ast.fix_missing_locations(ast.Module(body=[out], type_ignores=[]))
-    code = ast.unparse(module)
+    code = _unparse_with_lines(module.body[0])
     g = getattr(func, "__globals__", {})
     used = {n: g[n] for n in sorted(rw.info.globals_used) if n in g}
     return GeneratedLaw(source=code, globals=used, info=rw.info, filename=filename,
                         func_name=func.__name__)  # fmt: skip
+
+
+#: The comment that ends each generated statement: the line of the law it comes from.
+LINE_TAG = "  # law line "
+
+
+def _unparse_with_lines(fn: ast.FunctionDef) -> str:
+    """The source of ``fn`` with each top-level statement tagged by its law's line."""
+    head = ast.unparse(fn).splitlines()[0]
+    lines = [head]
+    for stmt in fn.body:
+        text = textwrap.indent(ast.unparse(stmt), "    ").splitlines()
+        text[0] += f"{LINE_TAG}{getattr(stmt, 'lineno', '?')}"
+        lines.extend(text)
+    return "\n".join(lines)
+
+
+def law_line(generated_file: str, line: int) -> int | None:
+    """The law's line for line ``line`` of a generated file (the last tag at or above it)."""
+    try:
+        text = Path(generated_file).read_text().splitlines()[: max(line, 0)]
+    except OSError:
+        return None
+    for row in reversed(text):
+        if LINE_TAG in row:
+            tag = row.rsplit(LINE_TAG, 1)[1].strip()
+            return int(tag) if tag.isdigit() else None
+    return None
 
 
 def _w(row: int | ast.expr) -> ast.Subscript:
@@ -279,7 +308,8 @@ class _Rewriter:
     def stmts(self, stmts, env) -> list[ast.stmt]:
         out: list[ast.stmt] = []
         for s in stmts:
-            out.extend(self.stmt(s, env))
+            for new in self.stmt(s, env):  # the law's own line, for messages
+                out.append(new if hasattr(new, "lineno") else ast.copy_location(new, s))
         return out
 
     def stmt(self, s: ast.stmt, env: dict) -> list[ast.stmt]:
