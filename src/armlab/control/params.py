@@ -102,6 +102,7 @@ class ParamSpec:
         if self.kind == "scalar":
             return self._number(value, value)
         n = n_joints if self.kind == "joint" else int(self.length)
+        given = value  # what the user wrote, for messages
         if self.kind == "joint" and _is_number(value):
             value = (value,) * n
         if isinstance(value, str | bytes) or not isinstance(value, Sequence | tuple):
@@ -117,7 +118,7 @@ class ParamSpec:
             raise ParameterError(
                 f"`{self.name}` must have {n} entries{per}, got {len(value)}: {value!r}"
             )
-        return tuple(self._number(v, value) for v in value)
+        return tuple(self._number(v, given) for v in value)
 
     def _number(self, v: Any, whole: Any) -> float:
         unit = f" ({self.unit})" if self.unit else ""
