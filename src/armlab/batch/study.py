@@ -600,7 +600,10 @@ def _loc(loc: Sequence[Any]) -> str:
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
-        elif isinstance(part, str) and part.startswith(("function-", "list[", "float", "int")):
+        elif isinstance(part, str) and (
+            part.startswith(("function-", "list[", "dict[", "literal["))
+            or part in ("float", "int", "str", "bool")
+        ):
             continue  # pydantic's union-member labels
         elif out and not isinstance(part, int):
             sep = "." if re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", str(part)) else ""
@@ -610,12 +613,11 @@ def _loc(loc: Sequence[Any]) -> str:
     return out
 
 
-def _keys_at(loc: Sequence[Any]) -> list[str]:
-    """Keys of the study table at ``loc`` (e.g. ``("grid", 2)`` -> a grid axis' keys)."""
+def _keys_at(loc: Sequence[Any], model: Any) -> list[str]:
+    """Keys of the table of ``model`` at ``loc`` (e.g. ``("grid", 2)`` -> a grid axis' keys)."""
     import types
     import typing
 
-    model: Any = Study
     for part in loc:
         if isinstance(part, int):
             continue
@@ -630,19 +632,38 @@ def _keys_at(loc: Sequence[Any]) -> list[str]:
     return list(getattr(model, "model_fields", {}))
 
 
-def _error_message(err: ValidationError, source: str) -> str:
+def validation_message(err: ValidationError, source: str, *, model: Any = None,
+                       what: str = "study", doc: str = "docs/sweeps.md") -> str:  # fmt: skip
+    """One line for a pydantic error of a study file of ``model`` (default :class:`Study`):
+    every bad key path with its reason and value, "did you mean" for unknown keys."""
+    model = Study if model is None else model
     lines = []
     for e in err.errors(include_url=False):
         where = _loc(e["loc"])
         msg = e["msg"].removeprefix("Value error, ")
         if e["type"] == "extra_forbidden":
-            hint = did_you_mean(e["loc"][-1], _keys_at(e["loc"][:-1])) if e["loc"] else ""
-            msg = f"unknown key{hint} (not part of the study format; see docs/sweeps.md)"
+            keys = _keys_at(e["loc"][:-1], model)
+            hint = did_you_mean(e["loc"][-1], keys) if e["loc"] else ""
+            msg = f"unknown key{hint} (not part of the {what} format; see {doc})"
         elif e["type"] == "missing":
             msg = "required key is missing"
+        elif "input" in e and e["type"] != "value_error":
+            msg = f"{msg}, got {e['input']!r}"
         lines.append(f"`{where}`: {msg}" if where else msg)
-    lines = list(dict.fromkeys(lines))
-    return f"invalid study {source}: " + "; ".join(lines)
+    return f"invalid {what} {source}: " + "; ".join(dict.fromkeys(lines))
+
+
+def read_toml(path: str | Path, what: str = "study file") -> tuple[dict[str, Any], str]:
+    """The parsed TOML of ``path`` and its text; ScenarioError when unreadable or not TOML."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise ScenarioError(f"cannot read {what} {str(path)!r}: {e.strerror or e}") from None
+    try:
+        return tomllib.loads(text), text
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"{what} {str(path)!r} is not valid TOML: {e}") from None
 
 
 def parse_study(data: Mapping[str, Any], source: str = "<study>") -> Study:
@@ -650,7 +671,7 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> Study:
     try:
         return Study.model_validate(dict(data))
     except ValidationError as err:
-        raise ScenarioError(_error_message(err, source)) from None
+        raise ScenarioError(validation_message(err, source)) from None
 
 
 def load_study(path: str | Path) -> tuple[Study, str]:
@@ -662,13 +683,5 @@ def load_study(path: str | Path) -> tuple[Study, str]:
         If the file is missing, is not TOML, or breaks the schema; the message names the
         key path and the reason.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ScenarioError(f"cannot read study file {str(path)!r}: {e.strerror or e}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ScenarioError(f"study file {str(path)!r} is not valid TOML: {e}") from None
+    data, text = read_toml(path)
     return parse_study(data, repr(str(path))), text

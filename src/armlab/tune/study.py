@@ -13,15 +13,20 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import re
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from armlab.batch.study import GridAxis, RandomVar, check_metric_name, did_you_mean
+from armlab.batch.study import (
+    GridAxis,
+    RandomVar,
+    check_metric_name,
+    did_you_mean,
+    read_toml,
+    validation_message,
+)
 from armlab.errors import ScenarioError
 
 __all__ = [
@@ -215,39 +220,13 @@ class TuneStudy(_Model):
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
-def _loc(loc: tuple) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        elif re.match(r"^(function-|list\[|dict\[|float|int|str|bool|literal)", str(part)):
-            continue
-        else:
-            out += f".{part}" if out else str(part)
-    return out
-
-
-def _message(err: ValidationError, source: str) -> str:
-    lines = []
-    for e in err.errors(include_url=False):
-        where = _loc(e["loc"])
-        msg = e["msg"].removeprefix("Value error, ")
-        if e["type"] == "extra_forbidden":
-            msg = "unknown key (not part of the tune study format; see docs/tuning.md)"
-        elif e["type"] == "missing":
-            msg = "required key is missing"
-        elif "input" in e and e["type"] not in ("value_error",):
-            msg = f"{msg}, got {e['input']!r}"
-        lines.append(f"`{where}`: {msg}" if where else msg)
-    return f"invalid tune study {source}: " + "; ".join(dict.fromkeys(lines))
-
-
 def parse_tune_study(data: Mapping[str, Any], source: str = "<study>") -> TuneStudy:
     """Validate a tune study given as a mapping (the parsed TOML)."""
     try:
         return TuneStudy.model_validate(dict(data))
     except ValidationError as err:
-        raise ScenarioError(_message(err, source)) from None
+        raise ScenarioError(validation_message(err, source, model=TuneStudy,
+                                               what="tune study", doc="docs/tuning.md")) from None
 
 
 def load_tune_study(path: str | Path) -> tuple[TuneStudy, str]:
@@ -259,12 +238,5 @@ def load_tune_study(path: str | Path) -> tuple[TuneStudy, str]:
         The file is missing, is not TOML, or breaks the schema (the key path is named).
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ScenarioError(f"cannot read tune study {str(path)!r}: {e.strerror or e}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ScenarioError(f"tune study {str(path)!r} is not valid TOML: {e}") from None
+    data, text = read_toml(path, "tune study")
     return parse_tune_study(data, repr(str(path))), text
