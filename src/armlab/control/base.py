@@ -42,6 +42,8 @@ from armlab.model import TwoLinkArm
 from armlab.model.dynamics import plant_row
 
 _REGISTRY: dict[str, type[Controller]] = {}
+#: Joints of the arm a declaration is laid out and validated for (:class:`TwoLinkArm`).
+N_JOINTS = 2
 
 
 def nominal_rows(arm: TwoLinkArm) -> np.ndarray:
@@ -108,7 +110,7 @@ class Controller:
                 delattr(cls, name)
         cls.params = params
         cls.states = states
-        n = 2  # joints of the arm the declaration is laid out for (TwoLinkArm)
+        n = N_JOINTS
         cls.layout = param_layout(params, states, n)
         cls.state_names = tuple(
             f"{name}[{k}]" if s.n_rows(n) > 1 or s.kind != "scalar" else name
@@ -120,7 +122,7 @@ class Controller:
         if not isinstance(self.nominal, TwoLinkArm):
             raise ParameterError(f"`nominal` must be a TwoLinkArm, got {self.nominal!r}")
         for name, spec in self.params.items():
-            object.__setattr__(self, name, spec.validate(getattr(self, name), 2))
+            object.__setattr__(self, name, spec.validate(getattr(self, name), N_JOINTS))
         self.validate()
 
     def validate(self) -> None:

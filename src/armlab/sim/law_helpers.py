@@ -20,12 +20,18 @@ from armlab.sim.loop import _C1, _C2, _CP, _S1, _S2, _W1, _W2
 
 
 @inline_jit
-def nominal_torque(W, i, v1, v2, a1, a2):
-    """``Mhat(q) a + Chat(q, qd) v + Ghat(q) + Fhat(qd)`` (N m), thesis eq. 4.37 / 5.1."""
+def _trig(W, i):
+    """``cos q1, sin q2, cos q2, cos(q1 + q2)`` of the measured angles."""
     c1 = W[_C1, i]
     s2 = W[_S2, i]
     c2 = W[_C2, i]
-    c12 = c1 * c2 - W[_S1, i] * s2
+    return c1, s2, c2, c1 * c2 - W[_S1, i] * s2
+
+
+@inline_jit
+def nominal_torque(W, i, v1, v2, a1, a2):
+    """``Mhat(q) a + Chat(q, qd) v + Ghat(q) + Fhat(qd)`` (N m), thesis eq. 4.37 / 5.1."""
+    c1, s2, c2, c12 = _trig(W, i)
     qd1 = W[_W1, i]
     qd2 = W[_W2, i]
     A1 = W[_CP, i]
@@ -45,8 +51,7 @@ def nominal_torque(W, i, v1, v2, a1, a2):
 @inline_jit
 def nominal_gravity(W, i):
     """``Ghat(q)`` (N m)."""
-    c1 = W[_C1, i]
-    c12 = c1 * W[_C2, i] - W[_S1, i] * W[_S2, i]
+    c1, _, _, c12 = _trig(W, i)
     gg2 = W[_CP + 4, i] * c12
     return W[_CP + 3, i] * c1 + gg2, gg2
 
@@ -84,8 +89,5 @@ def nominal_mass_times(W, i, v1, v2):
 @inline_jit
 def nominal_regressor(W, i, v1, v2, a1, a2):
     """``Y(q, qd, v, a)`` (2 x 5, row by row), thesis eq. 5.1, with the nominal ``g``."""
-    c1 = W[_C1, i]
-    s2 = W[_S2, i]
-    c2 = W[_C2, i]
-    c12 = c1 * c2 - W[_S1, i] * s2
+    c1, s2, c2, c12 = _trig(W, i)
     return regressor(c1, s2, c2, c12, W[_W1, i], W[_W2, i], v1, v2, a1, a2, W[_CP + 9, i])
