@@ -10,7 +10,8 @@ classes of the core call the functions here (imported on first display):
 * :func:`scenario_html`, :func:`controller_html` -- a scenario's or a controller's
   parameters with units;
 * :class:`FolderView` (:func:`armlab.html.view`) -- the output folder of ``compare``,
-  ``sweep``, ``tune``, ``reproduce`` or ``simulate``: its summary and its figures;
+  ``compare --tuned``, ``sweep``, ``tune``, ``reproduce`` or ``simulate``: its summary
+  and its figures;
 * :func:`inline` -- a matplotlib figure made without pyplot (as :meth:`SimulationResult.plot`
   makes them) gets a ``_repr_png_``, so that it shows inline in a fresh kernel whether
   or not ``matplotlib.pyplot`` was imported (IPython's inline backend displays only the
@@ -277,11 +278,29 @@ class FolderView:
     Parameters
     ----------
     folder : path
-        A folder written by ``armlab simulate``, ``compare``, ``sweep``, ``tune`` or
-        ``reproduce`` (or their Python functions).
+        A folder written by ``armlab simulate``, ``compare``, ``compare --tuned``,
+        ``sweep``, ``tune`` or ``reproduce`` (or their Python functions).
     """
 
-    PAGES = ("simulate.html", "comparison.html", "summary.html", "report.html")
+    #: What marks each kind of folder, in the order they are tried (``compare --tuned``
+    #: before ``compare``: a folder may hold both comparisons, the tuned one is shown).
+    MARKERS = (
+        ("tuned", "tuned_comparison.csv"),
+        ("compare", "comparison.csv"),
+        ("sweep", "summary.json"),
+        ("tune", "best.json"),
+        ("reproduce", "metrics.csv"),
+        ("simulate", "metrics.json"),
+    )
+    #: The interactive page of each kind.
+    PAGES = {
+        "tuned": "tuned_comparison.html",
+        "compare": "comparison.html",
+        "sweep": "summary.html",
+        "tune": "report.html",
+        "reproduce": "report.html",
+        "simulate": "simulate.html",
+    }
 
     def __init__(self, folder: str | Path) -> None:
         self.folder = Path(folder)
@@ -291,28 +310,58 @@ class FolderView:
 
     def _kind(self) -> str:
         f = self.folder
-        for kind, marker in (
-            ("compare", "comparison.csv"),
-            ("sweep", "summary.json"),
-            ("tune", "best.json"),
-            ("reproduce", "metrics.csv"),
-            ("simulate", "metrics.json"),
-        ):
+        for kind, marker in self.MARKERS:
             if (f / marker).is_file():
                 return kind
-        raise FileNotFoundError(
-            f"{f}: not an armlab output folder (no comparison.csv, "
-            "summary.json, best.json, metrics.csv or metrics.json)"
-        )
+        names = ", ".join(m for _, m in self.MARKERS)
+        raise FileNotFoundError(f"{f}: not an armlab output folder (none of {names})")
+
+    @property
+    def page(self) -> Path | None:
+        """The folder's interactive HTML page (None if the command wrote none)."""
+        p = self.folder / self.PAGES[self.kind]
+        return p if p.is_file() else None
 
     def __repr__(self) -> str:
         return f"FolderView({str(self.folder)!r}, kind={self.kind!r})"
+
+    def studies(self) -> list[Path]:
+        """``compare --tuned``: the study folder of each controller (``tuned/<name>/``),
+        sorted by name; [] for the other kinds."""
+        if self.kind != "tuned" or not (self.folder / "tuned").is_dir():
+            return []
+        return sorted(p for p in (self.folder / "tuned").iterdir() if p.is_dir())
+
+    def _tuned_summary(self) -> str:
+        import pandas as pd
+
+        df = pd.read_csv(self.folder / "tuned_comparison.csv", keep_default_na=False,
+                         na_values=[""])  # fmt: skip
+        rows = []
+        for _, r in df.iterrows():
+            obj = r.get("heldout_objective")
+            rows.append([r["rank"], r["controller"],
+                         "yes" if str(r.get("heldout_feasible")) == "True" else "no",
+                         "-" if pd.isna(obj) else float(obj), r.get("pareto", "")])  # fmt: skip
+        links = []
+        for st in self.studies():
+            rep = next((st / n for n in ("report.html", "report.md") if (st / n).is_file()), None)
+            name = esc(st.name)
+            links.append(
+                f'<a href="{esc(rep.as_posix())}" target="_blank">{name}</a>' if rep else name
+            )
+        head = ["rank", "controller", "held-out feasible", "held-out objective", "Pareto"]
+        return _rows(rows, head) + (
+            f"<p>studies (tuned/&lt;name&gt;/): {', '.join(links)}</p>" if links else ""
+        )
 
     def summary(self) -> str:
         """The folder's numbers as HTML (a table or a few lines)."""
         import pandas as pd
 
         f = self.folder
+        if self.kind == "tuned":
+            return self._tuned_summary()
         if self.kind == "compare":
             df = pd.read_csv(f / "comparison.csv")
             mean = df.groupby("controller")["rank"].mean().sort_values()
@@ -352,13 +401,13 @@ class FolderView:
         return sorted(self.folder.glob("*.png"))
 
     def _repr_html_(self) -> str:
-        pages = [p for p in self.PAGES if (self.folder / p).is_file()]
+        page = self.page
         link = (
             (
-                f'<p>interactive page: <a href="{esc((self.folder / pages[0]).as_posix())}" '
-                f'target="_blank">{esc(pages[0])}</a></p>'
+                f'<p>interactive page: <a href="{esc(page.as_posix())}" '
+                f'target="_blank">{esc(page.name)}</a></p>'
             )
-            if pages
+            if page is not None
             else ""
         )
         imgs = [_img(p.read_bytes(), p.name) for p in self.figures()[:24]]
