@@ -16,7 +16,8 @@ from gymnasium.utils.env_checker import check_env
 import armlab.gym  # noqa: F401  (registers the ids)
 from armlab.errors import ParameterError
 from armlab.gym import ArmReachEnv, ArmTrackEnv, ArmTrackVectorEnv
-from armlab.scenarios import load_scenario
+from armlab.gym.envs import REACH_SCENARIO
+from armlab.scenarios import Scenario, load_scenario
 
 SHORT = {"sim.t_final": 0.2, "sim.transient": 0.0}
 
@@ -116,10 +117,19 @@ def _record(env, n, action=None, seed=3):
     return rows
 
 
-def test_residual_smc_with_zero_action_is_simulate_bit_for_bit_with_every_disturbance_kind():
+#: A sensor with every part on: encoder, noise on both signals, difference velocity.
+SENSOR = {"counts_per_rev": 4096, "angle_noise": [1e-4, 2e-4], "rate_noise": [0.02, 0.01],
+          "velocity": "difference", "velocity_cutoff": 150.0}  # fmt: skip
+
+
+@pytest.mark.parametrize("sensor", [None, SENSOR], ids=["true_state", "sensor"])
+def test_residual_smc_with_zero_action_is_simulate_bit_for_bit_with_every_disturbance_kind(
+    sensor,
+):
     sc = short("thesis_dist2").with_overrides({
         **{f"disturbance.{k}": v for k, v in ALL_KINDS["disturbance"].items()},
         "torque_limit": [40.0, 30.0],
+        **({} if sensor is None else {f"sensor.{k}": v for k, v in sensor.items()}),
     })  # fmt: skip
     env = ArmTrackEnv(scenario=sc, residual="smc")
     rows = _record(env, env.episode_steps)
@@ -129,6 +139,14 @@ def test_residual_smc_with_zero_action_is_simulate_bit_for_bit_with_every_distur
     state = np.array([r["state"] for r in rows])
     np.testing.assert_array_equal(state[:, :2], res.q)
     np.testing.assert_array_equal(state[:, 2:], res.qd)
+    # what the law got: the loop's sensor (the same counter streams 4-7, the same seed)
+    measured = np.array([r["measured"] for r in rows])
+    if sensor is None:
+        np.testing.assert_array_equal(measured, state)
+    else:
+        np.testing.assert_array_equal(measured[:, :2], res.q_meas)
+        np.testing.assert_array_equal(measured[:, 2:], res.qd_meas)
+        assert np.all(measured[:, :2] != state[:, :2])  # noise on every angle sample
     # the stateless disturbance (armlab.gym.disturbance) equals the loop's d1, d2
     dist = np.array([r["disturbance"] for r in rows])
     np.testing.assert_array_equal(dist, res.disturbance)
@@ -170,11 +188,15 @@ def _single_rollout(env_cls, kw, seed, actions):
     return out
 
 
+@pytest.mark.parametrize("sensor", [None, SENSOR], ids=["true_state", "sensor"])
 @pytest.mark.parametrize("env_id", armlab.gym.ENV_IDS)
-def test_vector_env_gives_the_transitions_of_single_envs_bit_for_bit(env_id):
+def test_vector_env_gives_the_transitions_of_single_envs_bit_for_bit(env_id, sensor):
     n, steps = 5, 23
-    scenario = short("thesis_dist3") if "Track" in env_id else None
+    scenario = short("thesis_dist3") if "Track" in env_id else Scenario.from_dict(REACH_SCENARIO)
     kw = {"scenario": scenario, "max_episode_steps": 7, "physics_steps": 4}
+    if sensor is not None:  # the sensor's noise, and the law reading it in residual mode
+        kw["scenario"] = scenario.with_overrides({f"sensor.{k}": v for k, v in sensor.items()})
+        kw["residual"] = "smc"
     envs = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
     actions = np.random.default_rng(0).uniform(-1, 1, (steps, n, 2))
     obs, _ = envs.reset(seed=100)

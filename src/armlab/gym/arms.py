@@ -22,7 +22,17 @@ from numba.core.types.function_type import WrapperAddressProtocol
 from armlab.control.base import Controller
 from armlab.errors import ParameterError
 from armlab.gym import kernel as K
+from armlab.model.unmodelled import (
+    U_ALPHA,
+    U_DIFF,
+    U_QNOISE,
+    U_QUANT,
+    U_RNOISE,
+    Unmodelled,
+    loop_rows,
+)
 from armlab.scenarios import Scenario, load_scenario
+from armlab.scenarios.schema import FRICTION_KEYS
 from armlab.sim.engine import SimConfig
 from armlab.sim.loop import _CP, _DPAR, _RS, CP_MAX
 
@@ -136,6 +146,33 @@ def resolve_scenario(scenario: Any, default: str | Scenario) -> Scenario:
     )
 
 
+#: Tables of the unmodelled dynamics the environments do not run yet (scenario key, part).
+UNSUPPORTED = (
+    ("[actuator]", "actuator"),
+    ("[delay]", "delay"),
+    (f"Stribeck friction (the [plant] keys {', '.join(FRICTION_KEYS)})", "friction"),
+)
+
+
+def sensor_rows(unmodelled: Unmodelled, name: str, period: float) -> np.ndarray:
+    """The kernel's ``sens`` rows (:data:`armlab.gym.kernel.S_QUANT` ...) of a run's
+    ``[sensor]``, from :func:`armlab.model.unmodelled.loop_rows` (the loop's own values,
+    ``period`` the action period in s); a clear error for the parts not supported here."""
+    for key, part in UNSUPPORTED:
+        if getattr(unmodelled, part).active:
+            raise ParameterError(
+                f"scenario `{name}`: {key} is not supported in the environments yet "
+                f"(armlab.gym runs the arm, disturbances and [sensor]); remove it, or "
+                f"simulate the scenario with armlab.sim"
+            )
+    rows = loop_rows([unmodelled], period)[:, 0]
+    sens = np.zeros((K.N_SENS, 2))
+    for r, u in ((K.S_QUANT, U_QUANT), (K.S_QNOISE, U_QNOISE), (K.S_RNOISE, U_RNOISE),
+                 (K.S_DIFF, U_DIFF), (K.S_ALPHA, U_ALPHA)):  # fmt: skip
+        sens[r] = rows[2 * u : 2 * u + 2]
+    return sens
+
+
 def env_config(sc: Scenario, physics_steps: int | None) -> SimConfig:
     """The time settings of the environment: the scenario's ``dt``, and one action every
     ``physics_steps`` RK4 steps (``None``: the scenario's own control rate)."""
@@ -241,6 +278,7 @@ class Arms:
         if not np.all(np.isfinite(ref)):
             raise ParameterError(f"scenario `{sc.name}`: the reference is not finite")
         cd = compile_disturbances([run.disturbance], h=config.h, n_steps=n_ctrl * config.n_sub)
+        sens = sensor_rows(run.unmodelled, sc.name, config.period)
         lim = np.asarray(run.torque_limit, dtype=float)
         scale = self._tau_max_arg
         if scale is None:
@@ -285,6 +323,7 @@ class Arms:
         self.ref = ref
         self.dtab = np.ascontiguousarray(cd.dtab[0])
         self.dflags = np.ascontiguousarray(cd.dflags, dtype=np.int64)
+        self.sens = sens
         self.limits = np.array([config.q_limit, config.qd_limit])
 
     # ---- random draws ---------------------------------------------------------------
@@ -337,7 +376,8 @@ class Arms:
         trunc = np.empty(n, dtype=np.bool_)
         c = self.config
         args = (self.WS, n, self.seeds, act, np.ascontiguousarray(reset, dtype=np.bool_),
-                bool(do_step), self.ref, self.dtab, self.dflags, c.h, c.n_sub, self.n_ctrl,
+                bool(do_step), self.ref, self.dtab, self.dflags, self.sens, c.h, c.n_sub,
+                self.n_ctrl,
                 self.limits, self.task, self.weights, self.controller is not None,
                 self.law_fn, obs, rew, term, trunc)  # fmt: skip
         run_step(args)
@@ -345,11 +385,12 @@ class Arms:
 
     # ---- reading the state --------------------------------------------------------------
     def info_one(self) -> dict[str, Any]:
-        """Time (s), state, torque (N m), disturbance (N m) and seed of arm 0."""
+        """Time (s), state, measured state, torque (N m), disturbance (N m) and seed of arm 0."""
         W = self.WS[0]
         return {
             "t": float(W[K._E_K, 0] * self.config.period),
             "state": W[K._Q1 : K._Q1 + 4, 0].copy(),
+            "measured": W[K._E_QM : K._E_QM + 4, 0].copy(),
             "torque": W[K._TAU1 : K._TAU1 + 2, 0].copy(),
             "disturbance": W[K._DA1 : K._DA1 + 2, 0].copy(),
             "seed": int(self.seeds[0]),
@@ -359,6 +400,12 @@ class Arms:
         """(n, 4): q1, q2 (rad), qd1, qd2 (rad/s) of every arm."""
         b, c = column(np.arange(self.n))
         return np.stack([self.WS[b, K._Q1 + r, c] for r in range(4)], axis=1)
+
+    def measured(self) -> np.ndarray:
+        """(n, 4): the sensor's q1, q2 (rad), qd1, qd2 (rad/s) of every arm at the current
+        instant (the true state without a ``[sensor]``)."""
+        b, c = column(np.arange(self.n))
+        return np.stack([self.WS[b, K._E_QM + r, c] for r in range(4)], axis=1)
 
     def torque(self) -> np.ndarray:
         """(n, 2): the torque (N m) applied over the last action period."""

@@ -13,12 +13,25 @@ Per action, for every arm (:func:`step_arms`, blocks on numba threads):
 
 1. torque ``u = clip(tau_law + s a, -tau_lim, tau_lim)`` held over the period, where
    ``a`` is the action clipped to [-1, 1], ``s`` the action scale (N m) and ``tau_law``
-   the law's torque in residual mode (0 otherwise);
+   the law's torque in residual mode (0 otherwise), the law reading the measured state
+   (below) in the state rows, as in the loop's ``control``;
 2. ``n_sub`` RK4 steps of ``h`` s, the disturbance evaluated at the stage times from its
    parameters (:func:`armlab.gym.disturbance.disturbance_at`);
 3. divergence (a state beyond the limits or not finite): the arm goes back to its state
    at the start of the period and its episode terminates;
-4. the step counter, the reference at the new instant, the reward and the observation.
+4. the step counter, the reference at the new instant, the sensor's measurement at the new
+   instant, the reward (of the true state) and the observation (of the measured one).
+
+The sensor (argument ``sens``, rows ``S_*``: the scenario's ``[sensor]``,
+:class:`armlab.model.unmodelled.Sensor`) is the loop's ``measure`` without the
+measurement delay: at control sample ``k`` the angle is rounded to the encoder grid
+``dq floor(q / dq + 0.5)``, gets Gaussian noise ``hash_normal_fast(seed, 4 + joint, k)``,
+the rate (the plant's, or the backward difference of the measured angle through the filter
+``vf += alpha (raw - vf)``, held at the initial rate at ``k = 0``) gets
+``hash_normal_fast(seed, 6 + joint, k)``; ``seed`` is the episode's disturbance seed.  The
+same arithmetic in the same order as the loop's, so that a residual environment with zero
+action and a sensor repeats :func:`armlab.sim.simulate` bit for bit too.  With every
+sensor entry 0 the measurement is the true state.
 
 Arms flagged in ``reset`` start a new episode instead (after the physics, whose result
 they discard): state, controller state and counter from their initial rows, reward 0.
@@ -28,12 +41,15 @@ only (``env.reset``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
 from armlab.disturbance.layout import F_TAB
 from armlab.gym.disturbance import disturbance_at
 from armlab.numerics.fastmath import clip, sincos
+from armlab.numerics.rng import hash_normal_fast
 from armlab.sim.loop import (
     _BIG,
     _BK,
@@ -77,7 +93,16 @@ _E_LEN = _E_SCALE + 2  # 2 rows: link lengths l1, l2 (m)
 _E_TGT = _E_LEN + 2  # 2 rows: Cartesian target x, y of the tip (m), ArmReach
 _E_QT = _E_TGT + 2  # 2 rows: joint set-point (rad) of the target (the residual law's reference)
 _E_PREV = _E_QT + 2  # 4 rows: state at the start of the period (restored on divergence)
-N_ROWS = _E_PREV + 4
+_E_QM = _E_PREV + 4  # 4 rows: measured q1 q2 (rad), qd1 qd2 (rad/s) at the current sample
+_E_VF = _E_QM + 4  # 2 rows: velocity filter output (rad/s), difference velocity
+_E_QP = _E_VF + 2  # 2 rows: the previous measured angle (rad)
+N_ROWS = _E_QP + 2
+
+#: Rows of the ``sens`` argument (column: joint), :func:`armlab.model.unmodelled.loop_rows`'
+#: values: encoder step (rad, 0: none), angle noise SD (rad), rate noise SD (rad/s),
+#: 1.0 for the difference velocity, the velocity filter's coefficient ``alpha``.
+S_QUANT, S_QNOISE, S_RNOISE, S_DIFF, S_ALPHA = range(5)
+N_SENS = 5
 
 #: Tasks: track the scenario's reference, reach a Cartesian target.
 TRACK, REACH = 0, 1
@@ -97,8 +122,8 @@ def no_law(W, i, t, Tc):
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _step_block(
-    b, WS, n, seeds, act, reset, do_step, ref, dtab, dflags, h, n_sub, n_ctrl, limits, task,
-    weights, residual, law_fn, obs, rew, term, trunc,
+    b, WS, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, h, n_sub, n_ctrl, limits,
+    task, weights, residual, law_fn, obs, rew, term, trunc,
 ):  # fmt: skip
     # ``P`` is the block's persistent workspace; the physics runs in ``W``, a local array
     # of constant shape holding the rows it needs (as the loop's block workspace: with
@@ -116,6 +141,12 @@ def _step_block(
     q_lim = limits[0]
     qd_lim = limits[1]
     W = np.empty((N_ROWS_ALL, _RS))
+    noisy = False  # noise on any signal
+    sensing = False  # the measurement may differ from the true state
+    for jt in range(2):
+        sd = sens[S_QNOISE, jt] + sens[S_RNOISE, jt]
+        noisy = noisy or sd != 0.0
+        sensing = sensing or sd != 0.0 or sens[S_QUANT, jt] != 0.0 or sens[S_DIFF, jt] != 0.0
 
     def advance(j, m):
         """The disturbance (N m) of arm column ``j`` at half-step ``m`` into ``_DN*``, the
@@ -183,19 +214,64 @@ def _step_block(
             for c in range(2, 6):
                 P[_REF + c, j] = 0.0
 
-    def observe(j, a1, a2):
-        """Observation and reward of arm column ``j`` after an action ``a`` (unitless)."""
+    def measure(j, k):
+        """The sensor's output of arm column ``j`` at control sample ``k`` into ``_E_QM``
+        (the loop's ``measure`` without the delay: the same operations in the same order)."""
         i = i0 + j
+        for jt in range(2):
+            q = P[_Q1 + jt, j]
+            qd = P[_W1 + jt, j]
+            dq = sens[S_QUANT, jt]
+            qm = dq * math.floor(q / dq + 0.5) if dq != 0.0 else q
+            zq = 0.0
+            zr = 0.0
+            if noisy:
+                zq = hash_normal_fast(seeds[i], 4 + jt, k)
+                zr = hash_normal_fast(seeds[i], 6 + jt, k)
+            sq = sens[S_QNOISE, jt]
+            sr = sens[S_RNOISE, jt]
+            qm = qm + sq * zq if sq != 0.0 else qm
+            diff = sens[S_DIFF, jt] != 0.0
+            vf = P[_E_VF + jt, j]
+            raw = (qm - P[_E_QP + jt, j]) / Tc
+            vf_next = vf + sens[S_ALPHA, jt] * (raw - vf)
+            vf = vf_next if (diff and k > 0) else vf
+            P[_E_VF + jt, j] = vf
+            P[_E_QP + jt, j] = qm
+            v = vf if diff else qd
+            v = v + sr * zr if sr != 0.0 else v
+            P[_E_QM + jt, j] = qm
+            P[_E_QM + 2 + jt, j] = v
+
+    def measured_trig(j):
+        """sin, cos of the measured angles of arm column ``j`` (the true state's rows where
+        the measured angle is the true one, as the loop's ``control``)."""
         s1 = P[_S1, j]
         c1 = P[_C1, j]
         s2 = P[_S2, j]
         c2 = P[_C2, j]
+        if sensing:
+            m1 = P[_E_QM, j]
+            m2 = P[_E_QM + 1, j]
+            ms1, mc1 = sincos(m1)
+            ms2, mc2 = sincos(m2)
+            s1 = ms1 if m1 != P[_Q1, j] else s1
+            c1 = mc1 if m1 != P[_Q1, j] else c1
+            s2 = ms2 if m2 != P[_Q2, j] else s2
+            c2 = mc2 if m2 != P[_Q2, j] else c2
+        return s1, c1, s2, c2
+
+    def observe(j, a1, a2):
+        """Observation (of the measured state) and reward (of the true state) of arm
+        column ``j`` after an action ``a`` (unitless)."""
+        i = i0 + j
+        s1, c1, s2, c2 = measured_trig(j)
         obs[i, 0] = c1
         obs[i, 1] = c2
         obs[i, 2] = s1
         obs[i, 3] = s2
-        obs[i, 4] = P[_W1, j]
-        obs[i, 5] = P[_W2, j]
+        obs[i, 4] = P[_E_QM + 2, j]
+        obs[i, 5] = P[_E_QM + 3, j]
         pen = weights[W_U] * (a1 * a1 + a2 * a2)
         if task == TRACK:
             e1 = P[_REF, j] - P[_Q1, j]
@@ -204,21 +280,28 @@ def _step_block(
             obs[i, 7] = P[_REF + 1, j]
             obs[i, 8] = P[_REF + 2, j]
             obs[i, 9] = P[_REF + 3, j]
-            obs[i, 10] = e1
-            obs[i, 11] = e2
+            obs[i, 10] = P[_REF, j] - P[_E_QM, j]
+            obs[i, 11] = P[_REF + 1, j] - P[_E_QM + 1, j]
             return -(weights[W_E1] * e1 * e1 + weights[W_E2] * e2 * e2) - pen
         l1 = P[_E_LEN, j]
         l2 = P[_E_LEN + 1, j]
         px = l1 * c1 + l2 * (c1 * c2 - s1 * s2)
         py = l1 * s1 + l2 * (s1 * c2 + c1 * s2)
-        dx = P[_E_TGT, j] - px
-        dy = P[_E_TGT + 1, j] - py
         obs[i, 6] = P[_E_TGT, j]
         obs[i, 7] = P[_E_TGT + 1, j]
         obs[i, 8] = px
         obs[i, 9] = py
-        obs[i, 10] = dx
-        obs[i, 11] = dy
+        obs[i, 10] = P[_E_TGT, j] - px
+        obs[i, 11] = P[_E_TGT + 1, j] - py
+        if sensing:  # the reward's tip: the true one
+            ts1 = P[_S1, j]
+            tc1 = P[_C1, j]
+            ts2 = P[_S2, j]
+            tc2 = P[_C2, j]
+            px = l1 * tc1 + l2 * (tc1 * tc2 - ts1 * ts2)
+            py = l1 * ts1 + l2 * (ts1 * tc2 + tc1 * ts2)
+        dx = P[_E_TGT, j] - px
+        dy = P[_E_TGT + 1, j] - py
         return -weights[W_D] * (dx * dx + dy * dy) - pen
 
     ok = np.ones(BLOCK, dtype=np.bool_)
@@ -235,7 +318,26 @@ def _step_block(
             u1 = 0.0
             u2 = 0.0
             if residual:
+                ts1 = P[_S1, j]
+                tc1 = P[_C1, j]
+                ts2 = P[_S2, j]
+                tc2 = P[_C2, j]
+                if sensing:  # the law reads the measured state, then the true one is back
+                    ms1, mc1, ms2, mc2 = measured_trig(j)
+                    for r in range(4):
+                        P[_Q1 + r, j] = P[_E_QM + r, j]
+                    P[_S1, j] = ms1
+                    P[_C1, j] = mc1
+                    P[_S2, j] = ms2
+                    P[_C2, j] = mc2
                 law_fn(P, j, P[_E_K, j] * Tc, Tc)
+                if sensing:
+                    for r in range(4):
+                        P[_Q1 + r, j] = P[_E_PREV + r, j]
+                    P[_S1, j] = ts1
+                    P[_C1, j] = tc1
+                    P[_S2, j] = ts2
+                    P[_C2, j] = tc2
                 u1 = P[_UC, j]
                 u2 = P[_UC + 1, j]
             u1 = clip(u1 + P[_E_SCALE, j] * a1, -P[_TMAX, j], P[_TMAX, j])
@@ -294,6 +396,7 @@ def _step_block(
             k = int(P[_E_K, j]) + 1
             P[_E_K, j] = k
             load_reference(j, k)
+            measure(j, k)
     # ---- new episodes ----
     for j in range(nb):
         if not reset[i0 + j]:
@@ -322,6 +425,11 @@ def _step_block(
             P[_DH1 + jt, j] = d
             P[_DN1 + jt, j] = d
         load_reference(j, 0)
+        P[_E_VF, j] = P[_E_X0 + 2, j]  # the velocity filter starts at the initial rate
+        P[_E_VF + 1, j] = P[_E_X0 + 3, j]
+        P[_E_QP, j] = 0.0
+        P[_E_QP + 1, j] = 0.0
+        measure(j, 0)
     # ---- observation and reward of every arm ----
     for j in range(nb):
         i = i0 + j
@@ -339,8 +447,8 @@ def _step_block(
 
 @njit(cache=True, parallel=True, nogil=True, error_model="numpy")
 def step_arms(
-    WS, n, seeds, act, reset, do_step, ref, dtab, dflags, h, n_sub, n_ctrl, limits, task,
-    weights, residual, law_fn, obs, rew, term, trunc,
+    WS, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, h, n_sub, n_ctrl, limits,
+    task, weights, residual, law_fn, obs, rew, term, trunc,
 ):  # fmt: skip
     """Advance (``do_step``) and/or reset (``reset[i]``) the first ``n`` arms of ``WS``.
 
@@ -365,6 +473,8 @@ def step_arms(
         ``dflags[F_TAB]`` is 0.
     dflags : (5,) int64
         Disturbance kinds in use (:mod:`armlab.disturbance.layout`).
+    sens : (N_SENS, 2) float64
+        The sensor, rows ``S_*`` (module docstring); all 0: the true state is observed.
     h : float
         RK4 step (s); the action period is ``n_sub h``.
     n_sub, n_ctrl : int
@@ -384,19 +494,19 @@ def step_arms(
     """
     n_blocks = (n + BLOCK - 1) // BLOCK
     for b in prange(n_blocks):
-        _step_block(b, WS, n, seeds, act, reset, do_step, ref, dtab, dflags, h, n_sub,
+        _step_block(b, WS, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, h, n_sub,
                     n_ctrl, limits, task, weights, residual, law_fn, obs, rew, term,
                     trunc)  # fmt: skip
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def step_arms_serial(
-    WS, n, seeds, act, reset, do_step, ref, dtab, dflags, h, n_sub, n_ctrl, limits, task,
-    weights, residual, law_fn, obs, rew, term, trunc,
+    WS, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, h, n_sub, n_ctrl, limits,
+    task, weights, residual, law_fn, obs, rew, term, trunc,
 ):  # fmt: skip
     """:func:`step_arms` in the calling thread: for one block a parallel region only adds
     the wake-up of the worker threads."""
     for b in range((n + BLOCK - 1) // BLOCK):
-        _step_block(b, WS, n, seeds, act, reset, do_step, ref, dtab, dflags, h, n_sub,
+        _step_block(b, WS, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, h, n_sub,
                     n_ctrl, limits, task, weights, residual, law_fn, obs, rew, term,
                     trunc)  # fmt: skip
