@@ -13,6 +13,8 @@ on this machine, for N = 1, 64, 1024, 16384 arms of ``armlab/ArmTrack-v0``
 * the same largest N in the calling thread only (on a shared machine the numba threads
   may wait for each other);
 * the residual mode (``residual="smc"``: the thesis SMC plus the action) at the largest N;
+* the scenario with a ``[sensor]`` (:data:`SENSOR`: encoder, noise on angle and rate,
+  difference velocity) against without, at the largest N, timed alternately in this run;
 * armlab's own loop (``simulate_batch``) on the same work, the bound for a step that must
   return to Python every action;
 * Gymnasium's ``Reacher-v5`` (MuJoCo) if MuJoCo is installed, else a line saying so.
@@ -35,6 +37,9 @@ from armlab.gym import arms as arms_mod
 
 ENV_ID = "armlab/ArmTrack-v0"
 SCENARIO = "thesis_slow_sat"
+#: The sensor of the sensor line: every part on (docs/gym.md, "Sensor").
+SENSOR = {"sensor.counts_per_rev": 4096, "sensor.angle_noise": 1e-4,
+          "sensor.rate_noise": 0.01, "sensor.velocity": "difference"}  # fmt: skip
 
 
 def rate(step, n_envs: int, seconds: float, max_steps: int) -> tuple[float, int]:
@@ -49,12 +54,26 @@ def rate(step, n_envs: int, seconds: float, max_steps: int) -> tuple[float, int]
     return n_envs * k / (time.perf_counter() - t0), k
 
 
-def armlab_vector(n: int, seconds: float, physics_steps: int, **kw) -> tuple[float, int]:
+def armlab_vector(n: int, seconds: float, physics_steps: int, scenario=SCENARIO,
+                  **kw) -> tuple[float, int]:  # fmt: skip
     envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
-                        scenario=SCENARIO, physics_steps=physics_steps, **kw)  # fmt: skip
+                        scenario=scenario, physics_steps=physics_steps, **kw)  # fmt: skip
     envs.reset(seed=0)
     a = np.random.default_rng(0).uniform(-0.2, 0.2, (n, 2)).astype(np.float32)
     return rate(lambda: envs.step(a), n, seconds, 100_000)
+
+
+def sensor_rates(n: int, seconds: float, physics_steps: int, rounds: int = 3) -> tuple:
+    """Best env steps/s without and with :data:`SENSOR` over ``rounds`` alternate timings
+    (the best of each: on a shared machine the slow ones are other work)."""
+    from armlab.scenarios import load_scenario
+
+    noisy = load_scenario(SCENARIO).with_overrides(SENSOR)
+    plain, sensed = 0.0, 0.0
+    for _ in range(rounds):
+        plain = max(plain, armlab_vector(n, seconds, physics_steps)[0])
+        sensed = max(sensed, armlab_vector(n, seconds, physics_steps, scenario=noisy)[0])
+    return plain, sensed
 
 
 def sync_vector(n: int, seconds: float, physics_steps: int) -> tuple[float, int]:
@@ -165,6 +184,10 @@ def main(argv: list[str] | None = None) -> None:
         print(f"\nN={n} in the calling thread only (no numba threads): {r_one:,.0f} env steps/s")
     r_res, _ = armlab_vector(n, args.seconds, ps, residual="smc")
     print(f"residual smc (law called per arm per action), N={n}: {r_res:,.0f} env steps/s")
+    r_plain, r_sens = sensor_rates(n, args.seconds, ps)
+    print(f"sensor (encoder 4096, noise on angle and rate, difference velocity), N={n}: "
+          f"{r_sens:,.0f} env steps/s against {r_plain:,.0f} /s without (best of 3 "
+          f"alternate timings each), ratio {r_sens / r_plain:.2f}")  # fmt: skip
     r_loop = batch_loop(n, ps)
     print(f"baseline, armlab's loop on the same work (simulate_batch, N={n}, smc each "
           f"{ps} RK4 steps, whole run in one call): {r_loop / ps:,.0f} 'env steps'/s "
