@@ -96,7 +96,8 @@ _E_PREV = _E_QT + 2  # 4 rows: state at the start of the period (restored on div
 _E_QM = _E_PREV + 4  # 4 rows: measured q1 q2 (rad), qd1 qd2 (rad/s) at the current sample
 _E_VF = _E_QM + 4  # 2 rows: velocity filter output (rad/s), difference velocity
 _E_QP = _E_VF + 2  # 2 rows: the previous measured angle (rad)
-N_ROWS = _E_QP + 2
+_E_MT = _E_QP + 2  # 4 rows: sin, cos of measured q1, sin, cos of measured q2 (a sensor on)
+N_ROWS = _E_MT + 4
 
 #: Rows of the ``sens`` argument (column: joint), :func:`armlab.model.unmodelled.loop_rows`'
 #: values: encoder step (rad, 0: none), angle noise SD (rad), rate noise SD (rad/s),
@@ -118,6 +119,44 @@ def no_law(W, i, t, Tc):
     law argument so that one compiled step serves every mode."""
     W[_UC, i] = 0.0
     W[_UC + 1, i] = 0.0
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def measure_arm(P, j, k, seed, sens, noisy, Tc):
+    """The sensor's output of arm column ``j`` of the block workspace ``P`` at control
+    sample ``k`` into its rows ``_E_QM`` (and the filter's ``_E_VF``, ``_E_QP``, the
+    measured trig rows ``_E_MT``): the loop's ``measure`` without the delay, the same
+    operations in the same order (module docstring).  Compiled on its own, called from
+    the step (inlined, it added a third to the step's compile time)."""
+    for jt in range(2):
+        q = P[_Q1 + jt, j]
+        qd = P[_W1 + jt, j]
+        dq = sens[S_QUANT, jt]
+        qm = dq * math.floor(q / dq + 0.5) if dq != 0.0 else q
+        zq = 0.0
+        zr = 0.0
+        if noisy:
+            zq = hash_normal_fast(seed, 4 + jt, k)
+            zr = hash_normal_fast(seed, 6 + jt, k)
+        sq = sens[S_QNOISE, jt]
+        sr = sens[S_RNOISE, jt]
+        qm = qm + sq * zq if sq != 0.0 else qm
+        diff = sens[S_DIFF, jt] != 0.0
+        vf = P[_E_VF + jt, j]
+        raw = (qm - P[_E_QP + jt, j]) / Tc
+        vf_next = vf + sens[S_ALPHA, jt] * (raw - vf)
+        vf = vf_next if (diff and k > 0) else vf
+        P[_E_VF + jt, j] = vf
+        P[_E_QP + jt, j] = qm
+        v = vf if diff else qd
+        v = v + sr * zr if sr != 0.0 else v
+        P[_E_QM + jt, j] = qm
+        P[_E_QM + 2 + jt, j] = v
+        # sin, cos of the measured angle (the true state's where it is the true angle, as
+        # the loop's ``control``)
+        ms, mc = sincos(qm)
+        P[_E_MT + 2 * jt, j] = ms if qm != q else P[_S1 + 2 * jt, j]
+        P[_E_MT + 2 * jt + 1, j] = mc if qm != q else P[_C1 + 2 * jt, j]
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -215,51 +254,18 @@ def _step_block(
                 P[_REF + c, j] = 0.0
 
     def measure(j, k):
-        """The sensor's output of arm column ``j`` at control sample ``k`` into ``_E_QM``
-        (the loop's ``measure`` without the delay: the same operations in the same order)."""
-        i = i0 + j
-        for jt in range(2):
-            q = P[_Q1 + jt, j]
-            qd = P[_W1 + jt, j]
-            dq = sens[S_QUANT, jt]
-            qm = dq * math.floor(q / dq + 0.5) if dq != 0.0 else q
-            zq = 0.0
-            zr = 0.0
-            if noisy:
-                zq = hash_normal_fast(seeds[i], 4 + jt, k)
-                zr = hash_normal_fast(seeds[i], 6 + jt, k)
-            sq = sens[S_QNOISE, jt]
-            sr = sens[S_RNOISE, jt]
-            qm = qm + sq * zq if sq != 0.0 else qm
-            diff = sens[S_DIFF, jt] != 0.0
-            vf = P[_E_VF + jt, j]
-            raw = (qm - P[_E_QP + jt, j]) / Tc
-            vf_next = vf + sens[S_ALPHA, jt] * (raw - vf)
-            vf = vf_next if (diff and k > 0) else vf
-            P[_E_VF + jt, j] = vf
-            P[_E_QP + jt, j] = qm
-            v = vf if diff else qd
-            v = v + sr * zr if sr != 0.0 else v
-            P[_E_QM + jt, j] = qm
-            P[_E_QM + 2 + jt, j] = v
+        """The sensor at control sample ``k`` into arm column ``j``'s rows."""
+        if sensing:
+            measure_arm(P, j, k, seeds[i0 + j], sens, noisy, Tc)
+        else:
+            for r in range(4):
+                P[_E_QM + r, j] = P[_Q1 + r, j]
 
     def measured_trig(j):
-        """sin, cos of the measured angles of arm column ``j`` (the true state's rows where
-        the measured angle is the true one, as the loop's ``control``)."""
-        s1 = P[_S1, j]
-        c1 = P[_C1, j]
-        s2 = P[_S2, j]
-        c2 = P[_C2, j]
+        """sin q1, cos q1, sin q2, cos q2 of the measured angles of arm column ``j``."""
         if sensing:
-            m1 = P[_E_QM, j]
-            m2 = P[_E_QM + 1, j]
-            ms1, mc1 = sincos(m1)
-            ms2, mc2 = sincos(m2)
-            s1 = ms1 if m1 != P[_Q1, j] else s1
-            c1 = mc1 if m1 != P[_Q1, j] else c1
-            s2 = ms2 if m2 != P[_Q2, j] else s2
-            c2 = mc2 if m2 != P[_Q2, j] else c2
-        return s1, c1, s2, c2
+            return P[_E_MT, j], P[_E_MT + 1, j], P[_E_MT + 2, j], P[_E_MT + 3, j]
+        return P[_S1, j], P[_C1, j], P[_S2, j], P[_C2, j]
 
     def observe(j, a1, a2):
         """Observation (of the measured state) and reward (of the true state) of arm
@@ -396,7 +402,6 @@ def _step_block(
             k = int(P[_E_K, j]) + 1
             P[_E_K, j] = k
             load_reference(j, k)
-            measure(j, k)
     # ---- new episodes ----
     for j in range(nb):
         if not reset[i0 + j]:
@@ -429,10 +434,11 @@ def _step_block(
         P[_E_VF + 1, j] = P[_E_X0 + 3, j]
         P[_E_QP, j] = 0.0
         P[_E_QP + 1, j] = 0.0
-        measure(j, 0)
     # ---- observation and reward of every arm ----
     for j in range(nb):
         i = i0 + j
+        if do_step or reset[i]:  # the sensor at the new instant (once per instant)
+            measure(j, int(P[_E_K, j]))
         stepped = do_step and not reset[i]
         a1 = clip(act[i, 0], -1.0, 1.0) if stepped else 0.0
         a2 = clip(act[i, 1], -1.0, 1.0) if stepped else 0.0
