@@ -122,41 +122,76 @@ def no_law(W, i, t, Tc):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
-def measure_arm(P, j, k, seed, sens, noisy, Tc):
-    """The sensor's output of arm column ``j`` of the block workspace ``P`` at control
-    sample ``k`` into its rows ``_E_QM`` (and the filter's ``_E_VF``, ``_E_QP``, the
-    measured trig rows ``_E_MT``): the loop's ``measure`` without the delay, the same
-    operations in the same order (module docstring).  Compiled on its own, called from
-    the step (inlined, it added a third to the step's compile time)."""
-    for jt in range(2):
-        q = P[_Q1 + jt, j]
-        qd = P[_W1 + jt, j]
-        dq = sens[S_QUANT, jt]
-        qm = dq * math.floor(q / dq + 0.5) if dq != 0.0 else q
-        zq = 0.0
-        zr = 0.0
-        if noisy:
-            zq = hash_normal_fast(seed, 4 + jt, k)
-            zr = hash_normal_fast(seed, 6 + jt, k)
-        sq = sens[S_QNOISE, jt]
-        sr = sens[S_RNOISE, jt]
-        qm = qm + sq * zq if sq != 0.0 else qm
-        diff = sens[S_DIFF, jt] != 0.0
-        vf = P[_E_VF + jt, j]
-        raw = (qm - P[_E_QP + jt, j]) / Tc
-        vf_next = vf + sens[S_ALPHA, jt] * (raw - vf)
-        vf = vf_next if (diff and k > 0) else vf
-        P[_E_VF + jt, j] = vf
-        P[_E_QP + jt, j] = qm
-        v = vf if diff else qd
-        v = v + sr * zr if sr != 0.0 else v
-        P[_E_QM + jt, j] = qm
-        P[_E_QM + 2 + jt, j] = v
-        # sin, cos of the measured angle (the true state's where it is the true angle, as
-        # the loop's ``control``)
-        ms, mc = sincos(qm)
-        P[_E_MT + 2 * jt, j] = ms if qm != q else P[_S1 + 2 * jt, j]
-        P[_E_MT + 2 * jt + 1, j] = mc if qm != q else P[_C1 + 2 * jt, j]
+def measure_arms(P, i0, nb, seeds, sens, noisy, Tc, every, only):
+    """The sensor's output at each arm's current control sample (its step counter ``k``)
+    into the rows ``_E_QM`` of the block workspace ``P`` (and the filter's ``_E_VF``,
+    ``_E_QP``, the measured trig rows ``_E_MT``), for every arm of the block (``every``)
+    or those of ``only[i0 + j]``: the loop's ``measure`` without the delay, the same
+    operations in the same order (module docstring), branch-free per arm so that the
+    loop over all arms vectorises.  Compiled on its own (inlined into the step it added a
+    third to the step's compile time)."""
+    nb = min(max(nb, 0), BLOCK)
+    # in a local array of constant shape (compile-time row distances: the arm loop
+    # vectorises without alias checks, as the step's physics): rows 0-3 the state,
+    # 4-7 its sines and cosines, 8 the counter, 9-10 the filter, 11-12 the previous
+    # measured angle, 13-16 the measurement, 17-20 its sines and cosines
+    L = np.empty((21, _RS))
+    for j in range(nb):
+        for r in range(8):
+            L[r, j] = P[_Q1 + r, j]
+        L[8, j] = P[_E_K, j]
+        for r in range(2):
+            L[9 + r, j] = P[_E_VF + r, j]
+            L[11 + r, j] = P[_E_QP + r, j]
+
+    def one(j):
+        k = int(L[8, j])
+        seed = seeds[i0 + j]
+        for jt in range(2):
+            q = L[jt, j]
+            qd = L[2 + jt, j]
+            dq = sens[S_QUANT, jt]
+            qm = dq * math.floor(q / dq + 0.5) if dq != 0.0 else q
+            zq = 0.0
+            zr = 0.0
+            if noisy:
+                zq = hash_normal_fast(seed, 4 + jt, k)
+                zr = hash_normal_fast(seed, 6 + jt, k)
+            sq = sens[S_QNOISE, jt]
+            sr = sens[S_RNOISE, jt]
+            qm = qm + sq * zq if sq != 0.0 else qm
+            diff = sens[S_DIFF, jt] != 0.0
+            vf = L[9 + jt, j]
+            raw = (qm - L[11 + jt, j]) / Tc
+            vf_next = vf + sens[S_ALPHA, jt] * (raw - vf)
+            vf = vf_next if (diff and k > 0) else vf
+            L[9 + jt, j] = vf
+            L[11 + jt, j] = qm
+            v = vf if diff else qd
+            v = v + sr * zr if sr != 0.0 else v
+            L[13 + jt, j] = qm
+            L[15 + jt, j] = v
+            # sin, cos of the measured angle (the true state's where it is the true angle,
+            # as the loop's ``control``)
+            ms, mc = sincos(qm)
+            L[17 + 2 * jt, j] = ms if qm != q else L[4 + 2 * jt, j]
+            L[18 + 2 * jt, j] = mc if qm != q else L[5 + 2 * jt, j]
+
+    if every:
+        for j in range(nb):
+            one(j)
+    else:
+        for j in range(nb):
+            if only[i0 + j]:
+                one(j)
+    for j in range(nb):
+        if every or only[i0 + j]:
+            for r in range(2):
+                P[_E_VF + r, j] = L[9 + r, j]
+                P[_E_QP + r, j] = L[11 + r, j]
+            for r in range(4):
+                P[_E_QM + r, j] = L[13 + r, j]
+                P[_E_MT + r, j] = L[17 + r, j]
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -252,14 +287,6 @@ def _step_block(
             P[_REF + 1, j] = P[_E_QT + 1, j]
             for c in range(2, 6):
                 P[_REF + c, j] = 0.0
-
-    def measure(j, k):
-        """The sensor at control sample ``k`` into arm column ``j``'s rows."""
-        if sensing:
-            measure_arm(P, j, k, seeds[i0 + j], sens, noisy, Tc)
-        else:
-            for r in range(4):
-                P[_E_QM + r, j] = P[_Q1 + r, j]
 
     def measured_trig(j):
         """sin q1, cos q1, sin q2, cos q2 of the measured angles of arm column ``j``."""
@@ -435,10 +462,15 @@ def _step_block(
         P[_E_QP, j] = 0.0
         P[_E_QP + 1, j] = 0.0
     # ---- observation and reward of every arm ----
+    # ---- the sensor at the new instant of the arms stepped or reset (once per instant) ----
+    if sensing:
+        measure_arms(P, i0, nb, seeds, sens, noisy, Tc, do_step, reset)
+    else:
+        for j in range(nb):
+            for r in range(4):
+                P[_E_QM + r, j] = P[_Q1 + r, j]
     for j in range(nb):
         i = i0 + j
-        if do_step or reset[i]:  # the sensor at the new instant (once per instant)
-            measure(j, int(P[_E_K, j]))
         stepped = do_step and not reset[i]
         a1 = clip(act[i, 0], -1.0, 1.0) if stepped else 0.0
         a2 = clip(act[i, 1], -1.0, 1.0) if stepped else 0.0
