@@ -120,6 +120,11 @@ def test_vector_env_observes_each_arms_own_noise():
     true = envs.unwrapped.arms.state()
     np.testing.assert_array_equal(meas[:, 2:], true[:, 2:])
     assert np.all(meas[:, :2] != true[:, :2])
+    # reset(options=...) switches the sensor off (and on) with the scenario
+    envs.reset(seed=4, options={"scenario": load_scenario("thesis_slow_sat").with_overrides(SHORT)})
+    np.testing.assert_array_equal(envs.unwrapped.arms.measured(), envs.unwrapped.arms.state())
+    again, _ = envs.reset(seed=[4, 4, 5], options={"scenario": with_sensor(angle_noise=1e-3)})
+    np.testing.assert_array_equal(again, obs)
 
 
 @pytest.mark.parametrize(
