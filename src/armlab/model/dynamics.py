@@ -94,41 +94,45 @@ def accel_frictionless(
 
 # ---- the extended plant of the loop's UNMODELLED variant ---------------------------------
 @inline_jit
-def stribeck_sign(qd: float, eps: float) -> float:
-    """``tanh(qd / eps)`` for ``eps > 0`` (rad/s), else :func:`sgn` (the regularised
-    Coulomb term of Olsson et al., European J. Control 4(3), 1998, section 3); the
-    vectorisable :func:`armlab.numerics.fastmath.tanh`, within 3e-16 of libm's."""
-    return tanh(qd / eps) if eps > 0.0 else sgn(qd)
+def stribeck_sign(qd: float, inv_eps: float) -> float:
+    """``tanh(qd / eps)`` for ``inv_eps = 1 / eps > 0`` (s/rad), else (``inv_eps = 0``)
+    :func:`sgn` (the regularised Coulomb term of Olsson et al., European J. Control 4(3),
+    1998, section 3); the vectorisable :func:`armlab.numerics.fastmath.tanh`, within
+    3e-16 of libm's."""
+    return tanh(qd * inv_eps) if inv_eps > 0.0 else sgn(qd)
 
 
 @inline_jit
-def stribeck_level(fc: float, fs: float, vs: float, qd: float) -> float:
+def stribeck_level(fc: float, fs: float, inv_vs: float, qd: float) -> float:
     """Friction level ``fc + (fs - fc) exp(-(qd / vs)^2)`` (N m) of the Stribeck curve
     (Armstrong-Helouvry, Dupont and Canudas de Wit, Automatica 30(7), 1994, eq. 2.4).
 
-    With ``fs = fc`` it is ``fc`` exactly (``0 * exp(..)`` is 0).  ``exp`` is the
-    vectorisable :func:`armlab.numerics.fastmath.exp_neg` (below 3e-16 relative)."""
-    x = qd / vs
+    The Stribeck velocity enters as ``inv_vs = 1 / vs`` (s/rad).  With ``fs = fc`` it is
+    ``fc`` exactly (``0 * exp(..)`` is 0).  ``exp`` is the vectorisable
+    :func:`armlab.numerics.fastmath.exp_neg` (below 4e-16 relative)."""
+    x = qd * inv_vs
     return fc + (fs - fc) * exp_neg(-(x * x))
 
 
 @inline_jit
 def accel_ext(
-    a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, vs1, vs2, ep1, ep2, jr1, jr2,
+    a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2, jr1, jr2,
     c1, s2, c2, c12, qd1, qd2, u1, u2,
 ) -> tuple[float, float]:  # fmt: skip
     """:func:`accel` with Stribeck friction, a regularised sign and the actuators' rotor
-    inertia ``jr`` (kg m^2, at the joint) on the diagonal of the mass matrix.
+    inertia ``jr`` (kg m^2, at the joint) on the diagonal of the mass matrix.  ``iv`` is
+    the reciprocal Stribeck velocity and ``ie`` the reciprocal regularisation width (s/rad;
+    ``ie = 0``: the sign itself).
 
-    With ``fs = fc``, ``eps = 0`` and ``jr = 0`` it gives :func:`accel`'s numbers bit for
+    With ``fs = fc``, ``ie = 0`` and ``jr = 0`` it gives :func:`accel`'s numbers bit for
     bit: the friction is ``u - b qd - fc sgn(qd)`` in the same order, and the determinant
     ``(a1 a2 - (a3 c2)^2) + (jr2 M11 + jr1 (a2 + jr2))`` (that of
     ``M + diag(jr1, jr2)``) adds an exact zero.
     """
-    f1 = stribeck_level(fc1, fs1, vs1, qd1)
-    f2 = stribeck_level(fc2, fs2, vs2, qd2)
-    w1 = stribeck_sign(qd1, ep1)
-    w2 = stribeck_sign(qd2, ep2)
+    f1 = stribeck_level(fc1, fs1, iv1, qd1)
+    f2 = stribeck_level(fc2, fs2, iv2, qd2)
+    w1 = stribeck_sign(qd1, ie1)
+    w2 = stribeck_sign(qd2, ie2)
     r1u = u1 - b1 * qd1 - f1 * w1
     r2u = u2 - b2 * qd2 - f2 * w2
     ac2 = a3 * c2

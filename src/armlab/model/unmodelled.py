@@ -51,11 +51,11 @@ MAX_DELAY = 10_000
 #   tau_a = c7 za  (dynamic models)  or  tau_a = ur  (model "none").
 U_FIELDS = (
     "dynamic", "c0", "c1", "c2", "c3", "c4", "c5", "c6", "c7", "rate_limit",
-    "rotor_inertia", "fs", "vs", "eps", "quantum", "angle_noise", "rate_noise",
+    "rotor_inertia", "fs", "inv_vs", "inv_eps", "quantum", "angle_noise", "rate_noise",
     "difference", "alpha", "cmd_delay", "meas_delay",
 )  # fmt: skip
 (
-    U_DYN, U_C0, U_C1, U_C2, U_C3, U_C4, U_C5, U_C6, U_C7, U_RATE, U_JR, U_FS, U_VS, U_EPS,
+    U_DYN, U_C0, U_C1, U_C2, U_C3, U_C4, U_C5, U_C6, U_C7, U_RATE, U_JR, U_FS, U_IVS, U_IEPS,
     U_QUANT, U_QNOISE, U_RNOISE, U_DIFF, U_ALPHA, U_CDELAY, U_MDELAY,
 ) = range(21)  # fmt: skip
 N_UF = len(U_FIELDS)
@@ -331,7 +331,9 @@ def loop_rows(items: Sequence[Unmodelled], period: float) -> np.ndarray:
 
     ``period`` (s) is the control period (the velocity filter's coefficient
     ``alpha = 1 - exp(-2 pi fc Tc)``, the exact discretisation of ``y' = 2 pi fc (v - y)``
-    with ``v`` held over a period).  With Stribeck off the row ``fs`` is 0 and ``vs`` 1:
+    with ``v`` held over a period).  The Stribeck velocity and the regularisation width
+    enter as reciprocals (``inv_vs`` in s/rad; ``inv_eps``, 0 for none), so that the loop
+    multiplies instead of dividing.  With Stribeck off the row ``fs`` is 0 and ``inv_vs`` 1:
     the caller sets ``fs`` to the run's Coulomb level, so that ``fc + (fs - fc) exp(..)``
     is ``fc`` exactly.
     """
@@ -346,8 +348,9 @@ def loop_rows(items: Sequence[Unmodelled], period: float) -> np.ndarray:
                 row[U_C0 + m] = coef[1 + m]
             fs = f.fs[jt]
             row[U_FS] = fs
-            row[U_VS] = f.vs[jt] if fs > 0 else 1.0
-            row[U_EPS] = f.coulomb_eps[jt]
+            row[U_IVS] = 1.0 / f.vs[jt] if fs > 0 else 1.0
+            eps = f.coulomb_eps[jt]
+            row[U_IEPS] = 1.0 / eps if eps > 0 else 0.0
             cpr = s.counts_per_rev[jt]
             row[U_QUANT] = 2.0 * math.pi / cpr if cpr > 0 else 0.0
             row[U_QNOISE] = s.angle_noise[jt]

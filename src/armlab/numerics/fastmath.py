@@ -17,6 +17,10 @@ from __future__ import annotations
 
 import math
 
+from llvmlite import ir
+from numba.core import types
+from numba.extending import intrinsic
+
 from armlab.numerics import inline_jit
 
 # pi/2 split in three parts (Cephes DP1..DP3 doubled); the first two have short mantissas
@@ -101,54 +105,70 @@ def clip(x: float, lo: float, hi: float) -> float:
 
 
 # ---- exp of a non-positive argument, tanh, log on (0, 1] (branch-free, vectorisable) ----
-# Cephes exp.c: Cody-Waite reduction by ln 2 and the (2, 3) Pade form on |r| <= ln2 / 2.
+# Cody-Waite reduction by ln 2 (Cephes exp.c's split of ln 2), then the Taylor series of
+# exp(r) to r^13 on |r| <= ln2 / 2: no division (a quotient costs as much as a dozen fused
+# multiply-adds in a vector loop); the first omitted term r^14 / 14! is below 5e-18.
 _LOG2E = 1.4426950408889634073599
 _EC1 = 6.93145751953125e-1
 _EC2 = 1.42860682030941723212e-6
-_EP0, _EP1, _EP2 = 1.26177193074810590878e-4, 3.02994407707441961300e-2, 1.0
-_EQ0, _EQ1 = 3.00198505138664455042e-6, 2.52448340349684104192e-3
-_EQ2, _EQ3 = 2.27265548208155028766e-1, 2.0
+_E2, _E3, _E4, _E5, _E6, _E7 = (1.0 / math.factorial(k) for k in range(2, 8))
+_E8, _E9, _E10, _E11, _E12, _E13 = (1.0 / math.factorial(k) for k in range(8, 14))
 #: Arguments below this give exp_neg's result of exp(EXP_MIN) = 4e-18 (instead of less).
 EXP_MIN = -40.0
 
 
+@intrinsic
+def _double_from_bits(typingctx, bits):
+    """The float64 whose IEEE 754 bit pattern is the int64 ``bits`` (an LLVM bitcast:
+    one instruction, vectorisable)."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return sig, codegen
+
+
 @inline_jit
 def _pow2_neg(m: int) -> float:
-    """``2**-m`` for an integer ``0 <= m < 64``, exactly (a product of selected powers)."""
-    s = 0.5 if (m & 1) else 1.0
-    s = s * (0.25 if (m & 2) else 1.0)
-    s = s * (0.0625 if (m & 4) else 1.0)
-    s = s * (0.00390625 if (m & 8) else 1.0)
-    s = s * (1.52587890625e-05 if (m & 16) else 1.0)
-    return s * (2.3283064365386963e-10 if (m & 32) else 1.0)
+    """``2**-m`` for an integer ``0 <= m <= 1022``, exactly (its exponent field)."""
+    return _double_from_bits((1023 - m) << 52)
 
 
 @inline_jit
-def exp_neg(x: float) -> float:
-    """``exp(x)`` for ``x <= 0``, relative error below 3e-16 on ``[EXP_MIN, 0]``;
-    ``exp(EXP_MIN)`` (4.2e-18) below it and 1 above 0.  Branch-free and vectorisable
-    (``math.exp`` is a libm call that keeps a loop scalar)."""
+def _exp_parts(x: float) -> tuple[float, float]:
+    """``(s, p)`` with ``exp(x) = s (1 + p)`` for ``x <= 0``: ``s = 2**-n`` and
+    ``p = exp(r) - 1`` for the reduced ``|r| <= ln2 / 2`` (``x`` clamped to
+    ``[EXP_MIN, 0]``)."""
     x = x if x > EXP_MIN else EXP_MIN
     x = x if x < 0.0 else 0.0
     n = math.floor(_LOG2E * x + 0.5)
     r = (x - n * _EC1) - n * _EC2
-    rr = r * r
-    px = r * ((_EP0 * rr + _EP1) * rr + _EP2)
-    e = 1.0 + 2.0 * (px / ((((_EQ0 * rr + _EQ1) * rr + _EQ2) * rr + _EQ3) - px))
-    return e * _pow2_neg(int(-n))
+    p = ((((((_E13 * r + _E12) * r + _E11) * r + _E10) * r + _E9) * r + _E8) * r + _E7) * r
+    p = r * (1.0 + r * (0.5 + r * (_E3 + r * (_E4 + r * (_E5 + r * (_E6 + p))))))
+    return _pow2_neg(int(-n)), p
+
+
+@inline_jit
+def exp_neg(x: float) -> float:
+    """``exp(x)`` for ``x <= 0``, relative error below 4e-16 on ``[EXP_MIN, 0]``;
+    ``exp(EXP_MIN)`` (4.2e-18) below it and 1 above 0.  Branch-free and vectorisable
+    (``math.exp`` is a libm call that keeps a loop scalar)."""
+    s, p = _exp_parts(x)
+    return s + s * p
 
 
 @inline_jit
 def tanh(y: float) -> float:
-    """``tanh(y)``, absolute error below 3e-16: ``(1 - t) / (1 + t)``, ``t = exp(-2|y|)``,
-    and the Taylor series to ``y^7`` for ``|y| < 0.01`` (error below 1e-19)."""
+    """``tanh(y)``, absolute error below 3e-16 and relative error below 4e-16:
+    ``(1 - t) / (1 + t)`` for ``t = exp(-2|y|) = s (1 + p)`` (:func:`_exp_parts`), written
+    ``((1 - s) - s p) / ((1 + s) + s p)``, where ``1 - s`` and ``1 + s`` are exact (``s``
+    is a power of two), so that the numerator has no cancellation for small ``|y|``
+    (``s = 1``: it is ``-p``) and one formula serves every ``y``."""
     a = abs(y)
-    t = exp_neg(-2.0 * a)
-    v = (1.0 - t) / (1.0 + t)
-    yy = y * y
-    small = y * (1.0 + yy * (-1.0 / 3.0 + yy * (2.0 / 15.0 - yy * (17.0 / 315.0))))
-    v = v if y >= 0.0 else -v
-    return small if a < 0.01 else v
+    s, p = _exp_parts(-2.0 * a)
+    v = ((1.0 - s) - s * p) / ((1.0 + s) + s * p)
+    return v if y >= 0.0 else -v
 
 
 # Cephes log.c on [sqrt(1/2), sqrt(2)): log(1 + z) = z - z^2/2 + z^3 P(z) / Q(z).

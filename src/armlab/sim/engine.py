@@ -483,12 +483,12 @@ def _simulate_group(
             check_friction(r.unmodelled.friction, (r.plant.fc1, r.plant.fc2), names[k])
         upar = _columns([r.unmodelled for r in runs], lambda items: loop_rows(items, period))
         # with Stribeck off the loop's static level is the run's own Coulomb level
-        from armlab.model.unmodelled import U_FS, U_VS
+        from armlab.model.unmodelled import U_FS, U_IVS
 
         off = np.array([[r.unmodelled.friction.fs[jt] == 0 for r in runs] for jt in range(2)])
         for jt in range(2):
             upar[2 * U_FS + jt] = np.where(off[jt], plant[7 + jt], upar[2 * U_FS + jt])
-            upar[2 * U_VS + jt] = np.where(off[jt], 1.0, upar[2 * U_VS + jt])
+            upar[2 * U_IVS + jt] = np.where(off[jt], 1.0, upar[2 * U_IVS + jt])
         xrec = np.zeros((len(L.XREC_FIELDS), n_rec, n if n_rec else 0))
     else:
         upar = np.zeros((2 * L.N_UF, n))

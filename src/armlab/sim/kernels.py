@@ -98,7 +98,8 @@ def _loop_sources_digest() -> str:
     global _loop_digest
     if _loop_digest is None:
         root = Path(__file__).resolve().parents[1]
-        files = [root / "sim" / "loop.py", root / "sim" / "rk4.py", root / "model" / "dynamics.py",
+        files = [root / "sim" / "loop.py", root / "sim" / "rk4.py", root / "sim" / "workspace.py",
+                 root / "sim" / "plant_step.py", root / "model" / "dynamics.py",
                  root / "model" / "unmodelled.py", root / "disturbance" / "layout.py",
                  *sorted(root.joinpath("numerics").glob("*.py"))]  # fmt: skip
         h = hashlib.sha1()

@@ -54,33 +54,71 @@ from armlab.model.dynamics import accel, accel_ext
 from armlab.model.unmodelled import (
     N_UF,
     U_ALPHA,
-    U_C0,
     U_C7,
     U_CDELAY,
     U_DIFF,
     U_DYN,
-    U_EPS,
     U_FS,
+    U_IEPS,
+    U_IVS,
     U_JR,
     U_MDELAY,
     U_QNOISE,
     U_QUANT,
     U_RATE,
     U_RNOISE,
-    U_VS,
 )  # fmt: skip
 from armlab.numerics.fastmath import clip, fmax, sincos
 from armlab.numerics.rng import hash_normal, hash_normal_fast, hash_uniform
-from armlab.sim.rk4 import (
-    ramp,
-    rk4_step_exact,
-    rk4_step_ext_exact,
-    rk4_step_ext_fast,
-    rk4_step_fast,
-    rk4_step_fast_rigid,
-)
-
-BLOCK = 64
+from armlab.sim.plant_step import rk4_block_ext
+from armlab.sim.rk4 import rk4_step_exact, rk4_step_fast, rk4_step_fast_rigid
+from armlab.sim.workspace import (
+    _AC,
+    _BIG,
+    _BK,
+    _C1,
+    _C2,
+    _CP,
+    _CS,
+    _DA1,
+    _DA2,
+    _DH1,
+    _DH2,
+    _DN1,
+    _DN2,
+    _DPAR,
+    _OUT,
+    _PHI,
+    _PL,
+    _Q1,
+    _Q2,
+    _QM,
+    _QP,
+    _REF,
+    _RND,
+    _RS,
+    _S1,
+    _S2,
+    _TA,
+    _TAU1,
+    _TAU2,
+    _TMAX,
+    _TS,
+    _UC,
+    _UD,
+    _UP,
+    _UR,
+    _VF,
+    _W1,
+    _W2,
+    _ZA,
+    _ZHP,
+    BLOCK,
+    CP_MAX,
+    CS_MAX,
+    N_ROWS_ALL,
+    N_ROWS_EXT,
+)  # fmt: skip
 
 # Rows of the recorded trajectory, ``rec[field, sample, arm]``.
 REC_FIELDS = (
@@ -104,91 +142,18 @@ A_SUM_TAU2, A_PEAK_TAU, A_SUM_DTAU, A_SUM_HP2, A_LAST_OUTSIDE = range(6, 11)
 OK, NONFINITE, LIMIT = 0, 1, 2
 
 
-# ---- the block workspace -------------------------------------------------------------
-# All per-arm floats of a block, the controller's parameters and state included, live in
-# one array ``W`` of constant shape (N_ROWS_ALL, _RS): row ``r`` of arm ``j``
-# (``0 <= j < nb <= BLOCK``) is ``W[r, j]``.  The row distances are then compile-time
-# constants, so LLVM proves that an arm loop's loads and stores never overlap and
-# vectorises it without runtime alias checks (with one array per row, or with ``P`` in an
-# array of its own, it needed too many checks and gave up).  The law indexes ``P[row, i]``
-# and ``X[row, i]``; they are row slices of ``W``, which is why their row counts are
-# bounded (CP_MAX, CS_MAX).  The row stride ``_RS`` is ``BLOCK`` plus one cache line, not a
-# multiple of 4 KiB: rows 4 KiB apart make every load that follows a store to another row
-# wait for it (4K aliasing), which cost up to a third of the loop's time.  ``nb`` is
-# clamped to ``BLOCK`` so that LLVM knows ``j + row offset`` cannot wrap, which removes
-# numba's negative-index handling from every access.  Row map:
-#
-#   rows     name       content
-#   0-8      _PL        plant, PLANT_FIELDS order (a1 a2 a3 g1 g2 b1 b2 fc1 fc2)
-#   9-10     _TMAX      torque limit of joint 1, 2
-#   11-12    _PHI       boundary-layer width of joint 1, 2 (metric last_outside)
-#   13-18    _REF       reference at the sample: r1 r2 rd1 rd2 rdd1 rdd2
-#   19-22    _Q1.._W2   state q1 q2 qd1 qd2
-#   23-26    _S1.._C2   sin q1, cos q1, sin q2, cos q2 of the state (updated with it)
-#   27-28    _TAU1,2    torque, held over the control period
-#   29-34    _OUT       law outputs tau_sw1 tau_sw2 s1 s2 est1 est2
-#   35-40    _DA1..     disturbance at t (_DA1, _DA2), t + h/2 (_DH*), t + h (_DN*)
-#   41-44    _RND       held random value of kind (0 uniform, 1 normal), joint jt: row 2 kind + jt
-#   45-52    _ZHP       high-pass filter delays of joint jt, delay d: row 4 jt + d
-#   53-74    _AC        metric accumulators of joint jt, ACC_FIELDS row a: row 11 jt + a
-#   75-100   _DPAR      disturbance parameters, DIST_FIELDS row r of joint jt: row 2 r + jt
-#   101-104  _BK        state before the RK4 step (for the arms redone in exact mode)
-#   105      _BIG       1.0 where the fast RK4 mode was not valid this step
-#   106-121  _CS        controller state ``X`` (CS_MAX rows)
-#   122-153  _CP        controller parameters ``P`` (CP_MAX rows)
-#   154-155  _UC        torque commanded by the law (before the actuator limit)
-_RS = BLOCK + 8  # row stride (float64 elements)
-_PL = 0
-_TMAX = 9
-_PHI = 11
-_REF = 13
-_Q1, _Q2, _W1, _W2 = 19, 20, 21, 22
-_S1, _C1, _S2, _C2 = 23, 24, 25, 26
-_TAU1, _TAU2 = 27, 28
-_OUT = 29
-_DA1, _DA2, _DH1, _DH2, _DN1, _DN2 = range(35, 41)
-_RND = 41
-_ZHP = 45
-_AC = 53
-_DPAR = 75
-_BK = 101
-_BIG = 105
-CS_MAX = 16  # most controller-state rows a law may use
-CP_MAX = 32  # most controller-parameter rows
-_CS = 106
-_CP = _CS + CS_MAX
-_UC = _CP + CP_MAX
-N_ROWS_ALL = _UC + 2
-
 # ---- the extended variant (unmodelled dynamics) ----------------------------------------
 # With UNMODELLED True (a copy of this module written by :mod:`armlab.sim.kernels` for the
 # batches that use an actuator, delay, sensor or Stribeck friction, see
 # :mod:`armlab.model.unmodelled`) the loop also runs, per arm: the sensor (quantisation,
 # noise, difference velocity) and the measurement delay around the law, the command delay
 # after it, and the plant with its actuator state in the same RK4 step
-# (:func:`armlab.sim.rk4.rk4_step_ext`).  Its rows follow the plain ones:
-#
-#   _UP    parameters, ``U_FIELDS`` row r of joint jt: row 2 r + jt
-#   _ZA    actuator state za1 zb1 za2 zb2;  _ZBK: the same before the RK4 step
-#   _UR    rate-limited command (actuator input) of joint 1, 2;  _URB: before the step
-#   _UD    command entering the actuator (after the command delay), held over the period
-#   _TA    torque applied to the joint at the sample (recorded)
-#   _QM    what the law got: q1 q2 qd1 qd2 (recorded)
-#   _VF    velocity filter output;  _QP: the previous measured angle
-# The plain variant (UNMODELLED False) compiles none of it: numba prunes the branches on
-# this constant, so the plain loop's code and numbers are those without the feature.
+# (:func:`armlab.sim.plant_step.rk4_block_ext`, compiled once for every law).  Its rows
+# follow the plain ones (:mod:`armlab.sim.workspace`).  The plain variant (UNMODELLED
+# False) compiles none of it: numba prunes the branches on this constant, so the plain
+# loop's code and numbers are those without the feature.
 UNMODELLED = False  # UNMODELLED
-_UP = N_ROWS_ALL
-_ZA = _UP + 2 * N_UF
-_ZBK = _ZA + 4
-_UR = _ZBK + 4
-_URB = _UR + 2
-_UD = _URB + 2
-_TA = _UD + 2
-_QM = _TA + 2
-_VF = _QM + 4
-_QP = _VF + 2
-_NW = _QP + 2 if UNMODELLED else N_ROWS_ALL
+_NW = N_ROWS_EXT if UNMODELLED else N_ROWS_ALL
 
 # The law is called as ``control_law(W, j, t, Tc)``: it reads its measurements, reference,
 # parameters and state from the rows above and writes the commanded torque (``_UC``), its
@@ -383,36 +348,41 @@ def _run_block(
         W[z + 3, j] = sb12 * y - sa12 * y2
         W[a + A_SUM_HP2, j] += y2 * y2
 
-    def measure(j, k, slot):
-        """Extended variant: the sensor output of arm ``j`` at sample ``k`` into slot
-        ``slot`` of the measurement ring buffer, and the delayed one into ``_QM`` (the law
-        reads it through the state rows, see :func:`control`).  Branch-free per arm, so
-        that the arm loop vectorises (``noisy`` is the block's)."""
-        i = i0 + j
-        for jt in range(2):
-            q = W[_Q1 + jt, j]
-            qd = W[_W1 + jt, j]
-            dq = W[_UP + 2 * U_QUANT + jt, j]
-            qm = dq * math.floor(q / dq + 0.5) if dq != 0.0 else q
-            zq = 0.0
-            zr = 0.0
-            if noisy:
-                zq = hash_normal_fast(seeds[i], 4 + jt, k)
-                zr = hash_normal_fast(seeds[i], 6 + jt, k)
-            sq = W[_UP + 2 * U_QNOISE + jt, j]
-            sr = W[_UP + 2 * U_RNOISE + jt, j]
-            qm = qm + sq * zq if sq != 0.0 else qm
-            diff = W[_UP + 2 * U_DIFF + jt, j] != 0.0
-            vf = W[_VF + jt, j]
-            raw = (qm - W[_QP + jt, j]) / Tc
-            vf_next = vf + W[_UP + 2 * U_ALPHA + jt, j] * (raw - vf)
-            vf = vf_next if (diff and k > 0) else vf
-            W[_VF + jt, j] = vf
-            W[_QP + jt, j] = qm
-            v = vf if diff else qd
-            v = v + sr * zr if sr != 0.0 else v
-            mbuf[slot, jt, j] = qm
-            mbuf[slot, 2 + jt, j] = v
+    def sense(j, k, jt, noisy):
+        """Extended variant: the sensor output of joint ``jt`` of arm ``j`` at sample ``k``
+        (quantised, noisy angle; true or filtered difference rate, noisy) into ``_QM``.
+        Branch-free per arm, so that its arm loop vectorises: ``noisy`` (the block's) and
+        ``jt`` are constants of each loop that calls it (a branch on the one, or a loop
+        over the other, inside the arm loop kept it scalar)."""
+        q = W[_Q1 + jt, j]
+        qd = W[_W1 + jt, j]
+        dq = W[_UP + 2 * U_QUANT + jt, j]
+        qm = dq * math.floor(q / dq + 0.5) if dq != 0.0 else q
+        zq = 0.0
+        zr = 0.0
+        if noisy:
+            zq = hash_normal_fast(seeds[i0 + j], 4 + jt, k)
+            zr = hash_normal_fast(seeds[i0 + j], 6 + jt, k)
+        sq = W[_UP + 2 * U_QNOISE + jt, j]
+        sr = W[_UP + 2 * U_RNOISE + jt, j]
+        qm = qm + sq * zq if sq != 0.0 else qm
+        diff = W[_UP + 2 * U_DIFF + jt, j] != 0.0
+        vf = W[_VF + jt, j]
+        raw = (qm - W[_QP + jt, j]) / Tc
+        vf_next = vf + W[_UP + 2 * U_ALPHA + jt, j] * (raw - vf)
+        vf = vf_next if (diff and k > 0) else vf
+        W[_VF + jt, j] = vf
+        W[_QP + jt, j] = qm
+        v = vf if diff else qd
+        v = v + sr * zr if sr != 0.0 else v
+        W[_QM + jt, j] = qm
+        W[_QM + 2 + jt, j] = v
+
+    def delay_measurement(j, k, slot):
+        """Extended variant: the measurement of arm ``j`` at sample ``k`` into slot
+        ``slot`` of the ring buffer, and the delayed one into ``_QM``."""
+        for r in range(4):
+            mbuf[slot, r, j] = W[_QM + r, j]
         for jt in range(2):
             d = int(W[_UP + 2 * U_MDELAY + jt, j])
             rs = slot - d
@@ -421,71 +391,66 @@ def _run_block(
             W[_QM + jt, j] = mbuf[rs, jt, j]
             W[_QM + 2 + jt, j] = mbuf[rs, 2 + jt, j]
 
+    def measured_in(j):
+        """Extended variant: the true state and its trig rows of arm ``j`` to ``_BK`` and
+        ``_TS`` (free between RK4 steps), and what the law measured (``_QM``) into the
+        state rows, with the trig rows of the measured angles."""
+        for r in range(4):
+            W[_BK + r, j] = W[_Q1 + r, j]
+            W[_TS + r, j] = W[_S1 + r, j]
+        x1 = W[_Q1, j]
+        x2 = W[_Q2, j]
+        m1 = W[_QM, j]
+        m2 = W[_QM + 1, j]
+        W[_Q1, j] = m1
+        W[_Q2, j] = m2
+        W[_W1, j] = W[_QM + 2, j]
+        W[_W2, j] = W[_QM + 3, j]
+        ms1, mc1 = sincos(m1)
+        ms2, mc2 = sincos(m2)
+        W[_S1, j] = ms1 if m1 != x1 else W[_S1, j]
+        W[_C1, j] = mc1 if m1 != x1 else W[_C1, j]
+        W[_S2, j] = ms2 if m2 != x2 else W[_S2, j]
+        W[_C2, j] = mc2 if m2 != x2 else W[_C2, j]
+
     def control(t, after, first, k):
-        """Law, torque clip and metrics of every arm at sample time ``t``: one loop."""
+        """Law, torque clip and metrics of every arm at sample time ``t``.  The plain
+        variant does all of it in one arm loop; the extended one runs the sensor, the
+        measurement delay and the command delay in arm loops of their own around it (each
+        vectorises on its own; together with the law in one loop, none did)."""
         mslot = k % (n_md + 1)  # ring-buffer slots of this sample (extended variant)
         cslot = k % (n_cd + 1)
+        if UNMODELLED:  # the true angles wait in _BK (for the metrics)
+            if sensing:
+                if noisy:
+                    for j in range(nb):
+                        sense(j, k, 0, True)
+                        sense(j, k, 1, True)
+                else:
+                    for j in range(nb):
+                        sense(j, k, 0, False)
+                        sense(j, k, 1, False)
+                if n_md > 0:
+                    for j in range(nb):
+                        delay_measurement(j, k, mslot)
+                for j in range(nb):
+                    measured_in(j)
+            else:
+                for j in range(nb):
+                    W[_BK, j] = W[_Q1, j]
+                    W[_BK + 1, j] = W[_Q2, j]
         for j in range(nb):
-            x1 = W[_Q1, j]
-            x2 = W[_Q2, j]
+            # (a branch on the block's ``sensing`` here would keep this loop scalar)
+            x1 = W[_BK, j] if UNMODELLED else W[_Q1, j]
+            x2 = W[_BK + 1, j] if UNMODELLED else W[_Q2, j]
             r1 = W[_REF, j]
             r2 = W[_REF + 1, j]
-            w1 = W[_W1, j]  # the true state (loads the plain variant drops unused)
-            w2 = W[_W2, j]
-            ts1 = W[_S1, j]
-            tc1 = W[_C1, j]
-            ts2 = W[_S2, j]
-            tc2 = W[_C2, j]
-            if UNMODELLED and sensing:
-                # the law reads the measured state (and the trig rows of the measured angle)
-                measure(j, k, mslot)
-                m1 = W[_QM, j]
-                m2 = W[_QM + 1, j]
-                W[_Q1, j] = m1
-                W[_Q2, j] = m2
-                W[_W1, j] = W[_QM + 2, j]
-                W[_W2, j] = W[_QM + 3, j]
-                ms1, mc1 = sincos(m1)
-                ms2, mc2 = sincos(m2)
-                W[_S1, j] = ms1 if m1 != x1 else ts1
-                W[_C1, j] = mc1 if m1 != x1 else tc1
-                W[_S2, j] = ms2 if m2 != x2 else ts2
-                W[_C2, j] = mc2 if m2 != x2 else tc2
             if GENERIC:
                 law_fn(W, j, t, Tc)
             else:
                 control_law(W, j, t, Tc)
-            if UNMODELLED:
-                if sensing:
-                    W[_Q1, j] = x1
-                    W[_Q2, j] = x2
-                    W[_W1, j] = w1
-                    W[_W2, j] = w2
-                    W[_S1, j] = ts1
-                    W[_C1, j] = tc1
-                    W[_S2, j] = ts2
-                    W[_C2, j] = tc2
-                else:
-                    W[_QM, j] = x1
-                    W[_QM + 1, j] = x2
-                    W[_QM + 2, j] = w1
-                    W[_QM + 3, j] = w2
             u1 = clip(W[_UC, j], -W[_TMAX, j], W[_TMAX, j])
             u2 = clip(W[_UC + 1, j], -W[_TMAX + 1, j], W[_TMAX + 1, j])
-            if UNMODELLED:  # the command delay: what enters the actuator now
-                cbuf[cslot, 0, j] = u1
-                cbuf[cslot, 1, j] = u2
-                for jt in range(2):
-                    d = int(W[_UP + 2 * U_CDELAY + jt, j])
-                    rs = cslot - d
-                    rs = rs + (n_cd + 1) if rs < 0 else rs
-                    W[_UD + jt, j] = cbuf[rs, jt, j] if k >= d else 0.0
-                    # the torque at the joint at this sample
-                    dyn = W[_UP + 2 * U_DYN + jt, j]
-                    za = W[_ZA + 2 * jt, j]
-                    inf_rate = W[_UP + 2 * U_RATE + jt, j] == math.inf
-                    ua = W[_UD + jt, j] if inf_rate else W[_UR + jt, j]
-                    W[_TA + jt, j] = W[_UP + 2 * U_C7 + jt, j] * za if dyn != 0.0 else ua
             sv1 = W[_OUT + 2, j]
             sv2 = W[_OUT + 3, j]
             du1 = abs(u1 - W[_TAU1, j])
@@ -495,6 +460,25 @@ def _run_block(
             accumulate(_AC, _ZHP, j, t, after, first, r1 - x1, u1, du1, sv1, W[_PHI, j])
             accumulate(_AC + 11, _ZHP + 4, j, t, after, first, r2 - x2, u2,
                        du2, sv2, W[_PHI + 1, j])  # fmt: skip
+        if UNMODELLED:
+            if sensing:  # the true state back
+                for j in range(nb):
+                    for r in range(4):
+                        W[_Q1 + r, j] = W[_BK + r, j]
+                        W[_S1 + r, j] = W[_TS + r, j]
+            if n_cd == 0:  # what enters the actuator now: the command, or the delayed one
+                for j in range(nb):
+                    W[_UD, j] = W[_TAU1, j]
+                    W[_UD + 1, j] = W[_TAU2, j]
+            else:
+                for j in range(nb):
+                    cbuf[cslot, 0, j] = W[_TAU1, j]
+                    cbuf[cslot, 1, j] = W[_TAU2, j]
+                    for jt in range(2):
+                        d = int(W[_UP + 2 * U_CDELAY + jt, j])
+                        rs = cslot - d
+                        rs = rs + (n_cd + 1) if rs < 0 else rs
+                        W[_UD + jt, j] = cbuf[rs, jt, j] if k >= d else 0.0
 
     def step(j, exact, kernel):
         """RK4 step of arm ``j`` with ``kernel`` (a function of :mod:`armlab.sim.rk4`): from
@@ -536,97 +520,12 @@ def _run_block(
         W[_C2, j] = c2
         return big
 
-    def step_ext(j, exact, kernel):
-        """Extended variant of :func:`step`: the arm with its actuators
-        (:func:`armlab.sim.rk4.rk4_step_ext`), the rate-limited command ramping towards the
-        delayed one (:func:`armlab.sim.rk4.ramp`) at the stage times."""
-        src = _BK if exact else _Q1
-        zs = _ZBK if exact else _ZA
-        us = _URB if exact else _UR
-        x1 = W[src, j]
-        x2 = W[src + 1, j]
-        v1 = W[src + 2, j]
-        v2 = W[src + 3, j]
-        za1 = W[zs, j]
-        zb1 = W[zs + 1, j]
-        za2 = W[zs + 2, j]
-        zb2 = W[zs + 3, j]
-        ur1 = W[us, j]
-        ur2 = W[us + 1, j]
-        if exact:
-            s1, c1 = sincos(x1)
-            s2, c2 = sincos(x2)
-        else:
-            s1 = W[_S1, j]
-            c1 = W[_C1, j]
-            s2 = W[_S2, j]
-            c2 = W[_C2, j]
-            W[_BK, j] = x1
-            W[_BK + 1, j] = x2
-            W[_BK + 2, j] = v1
-            W[_BK + 3, j] = v2
-            W[_ZBK, j] = za1
-            W[_ZBK + 1, j] = zb1
-            W[_ZBK + 2, j] = za2
-            W[_ZBK + 3, j] = zb2
-            W[_URB, j] = ur1
-            W[_URB + 1, j] = ur2
-        ud1 = W[_UD, j]
-        ud2 = W[_UD + 1, j]
-        rt1 = W[_UP + 2 * U_RATE, j]
-        rt2 = W[_UP + 2 * U_RATE + 1, j]
-        ua1 = ud1 if rt1 == math.inf else ur1
-        ua2 = ud2 if rt2 == math.inf else ur2
-        uh1 = ramp(ur1, ud1, rt1 * (0.5 * h))
-        uh2 = ramp(ur2, ud2, rt2 * (0.5 * h))
-        un1 = ramp(ur1, ud1, rt1 * h)
-        un2 = ramp(ur2, ud2, rt2 * h)
-        P = _UP
-        y1, y2, w1, w2, na1, nb1, na2, nb2, big = kernel(
-            (W[_PL, j], W[_PL + 1, j], W[_PL + 2, j], W[_PL + 3, j], W[_PL + 4, j],
-             W[_PL + 5, j], W[_PL + 6, j], W[_PL + 7, j], W[_PL + 8, j]),
-            (W[P + 2 * U_FS, j], W[P + 2 * U_FS + 1, j], W[P + 2 * U_VS, j],
-             W[P + 2 * U_VS + 1, j], W[P + 2 * U_EPS, j], W[P + 2 * U_EPS + 1, j],
-             W[P + 2 * U_JR, j], W[P + 2 * U_JR + 1, j]),
-            (x1, x2, v1, v2, s1, c1, s2, c2),
-            (za1, zb1, za2, zb2),
-            (W[P + 2 * U_DYN, j], W[P + 2 * U_C0, j], W[P + 2 * U_C0 + 2, j],
-             W[P + 2 * U_C0 + 4, j], W[P + 2 * U_C0 + 6, j], W[P + 2 * U_C0 + 8, j],
-             W[P + 2 * U_C0 + 10, j], W[P + 2 * U_C0 + 12, j], W[P + 2 * U_C0 + 14, j]),
-            (W[P + 2 * U_DYN + 1, j], W[P + 2 * U_C0 + 1, j], W[P + 2 * U_C0 + 3, j],
-             W[P + 2 * U_C0 + 5, j], W[P + 2 * U_C0 + 7, j], W[P + 2 * U_C0 + 9, j],
-             W[P + 2 * U_C0 + 11, j], W[P + 2 * U_C0 + 13, j], W[P + 2 * U_C0 + 15, j]),
-            (ua1, uh1, un1, ua2, uh2, un2),
-            (W[_DA1, j], W[_DA2, j], W[_DH1, j], W[_DH2, j], W[_DN1, j], W[_DN2, j]),
-            h,
-        )  # fmt: skip
-        W[_Q1, j] = y1
-        W[_Q2, j] = y2
-        W[_W1, j] = w1
-        W[_W2, j] = w2
-        W[_ZA, j] = na1
-        W[_ZA + 1, j] = nb1
-        W[_ZA + 2, j] = na2
-        W[_ZA + 3, j] = nb2
-        W[_UR, j] = un1
-        W[_UR + 1, j] = un2
-        s1, c1 = sincos(y1)
-        s2, c2 = sincos(y2)
-        W[_S1, j] = s1
-        W[_C1, j] = c1
-        W[_S2, j] = s2
-        W[_C2, j] = c2
-        return big
-
     def fast_pass(kernel):
         """Every arm in a fast mode; returns how many it was not valid for (an integer
         count: a float sum would need reassociation to vectorise)."""
         n_big = 0
         for j in range(nb):
-            if UNMODELLED:
-                big = step_ext(j, False, kernel)
-            else:
-                big = step(j, False, kernel)
+            big = step(j, False, kernel)
             W[_BIG, j] = big
             n_big += 1 if big != 0.0 else 0
         return n_big
@@ -636,15 +535,12 @@ def _run_block(
         (one vectorised loop; without friction terms if no arm of the block has friction),
         then the few it was not valid for in the exact mode."""
         if UNMODELLED:
-            n_big = fast_pass(rk4_step_ext_fast)
+            rk4_block_ext(W, nb, h)
         else:
             n_big = fast_pass(rk4_step_fast) if friction else fast_pass(rk4_step_fast_rigid)
-        if n_big > 0:
-            for j in range(nb):
-                if W[_BIG, j] != 0.0:
-                    if UNMODELLED:
-                        step_ext(j, True, rk4_step_ext_exact)
-                    else:
+            if n_big > 0:
+                for j in range(nb):
+                    if W[_BIG, j] != 0.0:
                         step(j, True, rk4_step_exact)
         if varying:  # the disturbance at t + h is that at t of the next step
             for j in range(nb):
@@ -690,13 +586,22 @@ def _run_block(
             for j in range(nb):
                 i = i0 + j
                 if UNMODELLED:
+                    for jt in range(2):  # the torque at the joint at this sample
+                        dyn = W[_UP + 2 * U_DYN + jt, j]
+                        za = W[_ZA + 2 * jt, j]
+                        inf_rate = W[_UP + 2 * U_RATE + jt, j] == math.inf
+                        ua = W[_UD + jt, j] if inf_rate else W[_UR + jt, j]
+                        W[_TA + jt, j] = W[_UP + 2 * U_C7 + jt, j] * za if dyn != 0.0 else ua
+                        if not sensing:  # the law got the true state
+                            W[_QM + jt, j] = W[_Q1 + jt, j]
+                            W[_QM + 2 + jt, j] = W[_W1 + jt, j]
                     P = _UP
                     a1, a2 = accel_ext(
                         W[_PL, j], W[_PL + 1, j], W[_PL + 2, j],
                         W[_PL + 3, j], W[_PL + 4, j], W[_PL + 5, j],
                         W[_PL + 6, j], W[_PL + 7, j], W[_PL + 8, j],
-                        W[P + 2 * U_FS, j], W[P + 2 * U_FS + 1, j], W[P + 2 * U_VS, j],
-                        W[P + 2 * U_VS + 1, j], W[P + 2 * U_EPS, j], W[P + 2 * U_EPS + 1, j],
+                        W[P + 2 * U_FS, j], W[P + 2 * U_FS + 1, j], W[P + 2 * U_IVS, j],
+                        W[P + 2 * U_IVS + 1, j], W[P + 2 * U_IEPS, j], W[P + 2 * U_IEPS + 1, j],
                         W[P + 2 * U_JR, j], W[P + 2 * U_JR + 1, j],
                         W[_C1, j], W[_S2, j], W[_C2, j],
                         W[_C1, j] * W[_C2, j] - W[_S1, j] * W[_S2, j], W[_W1, j], W[_W2, j],
