@@ -6,8 +6,9 @@ Every arm keeps its whole state between calls in a persistent workspace ``WS`` o
 environment's own rows (``_E_*`` below).  Arm ``i`` is column ``i % BLOCK`` of block
 ``i // BLOCK``.  A controller's law in the loop's form (``LAW_SIGNATURE``) therefore reads
 and writes ``WS[b]`` exactly as it does the loop's workspace, and the plant advances with
-the loop's own RK4 steps (:mod:`armlab.sim.rk4`): a residual environment with zero action
-repeats :func:`armlab.sim.simulate` bit for bit.
+the plain RK4 step of a block (:func:`armlab.sim.plant_step.rk4_block`, the loop's
+arithmetic): a residual environment with zero action repeats :func:`armlab.sim.simulate`
+bit for bit.
 
 Per action, for every arm (:func:`step_arms`, blocks on numba threads):
 
@@ -51,15 +52,12 @@ from armlab.gym.disturbance import disturbance_at
 from armlab.numerics.fastmath import clip, sincos
 from armlab.numerics.rng import hash_normal_fast
 from armlab.sim.loop import (
-    _BIG,
-    _BK,
     _C1,
     _C2,
     _CS,
     _DA1,
     _DA2,
     _DH1,
-    _DH2,
     _DN1,
     _DN2,
     _DPAR,
@@ -82,7 +80,7 @@ from armlab.sim.loop import (
     LAW_SIGNATURE,
     N_ROWS_ALL,
 )  # fmt: skip
-from armlab.sim.rk4 import rk4_step_exact, rk4_step_fast, rk4_step_fast_rigid
+from armlab.sim.plant_step import rk4_block
 
 # ---- the environment's rows, after the loop's ---------------------------------------
 _E_K = N_ROWS_ALL  # step counter of the episode (a whole number, as float)
@@ -231,51 +229,6 @@ def _step_block(
             W[_DH1 + jt, j] = W[_DN1 + jt, j]
             W[_DN1 + jt, j] = disturbance_at(W, j, jt, seeds[i0 + j], m, h, dflags, tab)
 
-    def step(j, exact, kernel):
-        """One RK4 step of arm column ``j`` (as the loop's ``step``)."""
-        src = _BK if exact else _Q1
-        x1 = W[src, j]
-        x2 = W[src + 1, j]
-        v1 = W[src + 2, j]
-        v2 = W[src + 3, j]
-        if exact:
-            s1, c1 = sincos(x1)
-            s2, c2 = sincos(x2)
-        else:
-            s1 = W[_S1, j]
-            c1 = W[_C1, j]
-            s2 = W[_S2, j]
-            c2 = W[_C2, j]
-            W[_BK, j] = x1
-            W[_BK + 1, j] = x2
-            W[_BK + 2, j] = v1
-            W[_BK + 3, j] = v2
-        y1, y2, w1, w2, big = kernel(
-            W[_PL, j], W[_PL + 1, j], W[_PL + 2, j], W[_PL + 3, j], W[_PL + 4, j],
-            W[_PL + 5, j], W[_PL + 6, j], W[_PL + 7, j], W[_PL + 8, j],
-            x1, x2, v1, v2, s1, c1, s2, c2, W[_TAU1, j], W[_TAU2, j],
-            W[_DA1, j], W[_DA2, j], W[_DH1, j], W[_DH2, j], W[_DN1, j], W[_DN2, j], h,
-        )  # fmt: skip
-        W[_Q1, j] = y1
-        W[_Q2, j] = y2
-        W[_W1, j] = w1
-        W[_W2, j] = w2
-        s1, c1 = sincos(y1)
-        s2, c2 = sincos(y2)
-        W[_S1, j] = s1
-        W[_C1, j] = c1
-        W[_S2, j] = s2
-        W[_C2, j] = c2
-        return big
-
-    def fast_pass(kernel):
-        n_big = 0
-        for j in range(nb):
-            big = step(j, False, kernel)
-            W[_BIG, j] = big
-            n_big += 1 if big != 0.0 else 0
-        return n_big
-
     def load_reference(j, k):
         """The reference at sample ``k`` into the reference rows (ArmReach: the set-point)."""
         if task == TRACK:
@@ -399,11 +352,7 @@ def _step_block(
                     m = 2 * (int(P[_E_K, j]) * n_sub + sub)
                     for mm in range(m + 1, m + 3):  # t + h/2, t + h (one copy of the code)
                         advance(j, mm)
-            n_big = fast_pass(rk4_step_fast) if friction else fast_pass(rk4_step_fast_rigid)
-            if n_big > 0:
-                for j in range(nb):
-                    if W[_BIG, j] != 0.0:
-                        step(j, True, rk4_step_exact)
+            rk4_block(W, nb, h, friction)  # the loop's own plain RK4 step
             if varying:
                 for j in range(nb):
                     W[_DA1, j] = W[_DN1, j]

@@ -70,7 +70,7 @@ from armlab.model.unmodelled import (
 )  # fmt: skip
 from armlab.numerics.fastmath import clip, fmax, sincos
 from armlab.numerics.rng import hash_normal, hash_normal_fast, hash_uniform
-from armlab.sim.plant_step import rk4_block_ext
+from armlab.sim.plant_step import rk4_block, rk4_block_ext
 from armlab.sim.rk4 import rk4_step_exact, rk4_step_fast, rk4_step_fast_rigid
 from armlab.sim.workspace import (
     _AC,
@@ -102,6 +102,7 @@ from armlab.sim.workspace import (
     _TA,
     _TAU1,
     _TAU2,
+    _TC,
     _TMAX,
     _TS,
     _UC,
@@ -250,6 +251,9 @@ def _run_block(
     n_md = 0
     noisy = False  # any arm with sensor noise
     sensing = False  # any arm with a sensor model or a measurement delay
+    plant_ext = False  # any arm with an actuator, Stribeck friction, regularised sign, ...
+    cd_all = True  # every arm and joint of the block has the delay n_cd (n_md)
+    md_all = True
     if UNMODELLED:
         for j in range(nb):
             for jt in range(2):
@@ -260,6 +264,18 @@ def _run_block(
                 sensing = sensing or (sd != 0.0 or W[_UP + 2 * U_QUANT + jt, j] != 0.0
                                       or W[_UP + 2 * U_DIFF + jt, j] != 0.0)  # fmt: skip
         sensing = sensing or n_md > 0
+        for j in range(nb):  # a delay the same for every arm and joint is the usual case
+            for jt in range(2):
+                cd_all = cd_all and int(W[_UP + 2 * U_CDELAY + jt, j]) == n_cd
+                md_all = md_all and int(W[_UP + 2 * U_MDELAY + jt, j]) == n_md
+        for j in range(nb):  # any plant part beyond the plain arm's (else: the plain step)
+            for jt in range(2):
+                P = _UP + jt
+                plant_ext = plant_ext or (
+                    W[P + 2 * U_DYN, j] != 0.0 or W[P + 2 * U_RATE, j] != math.inf
+                    or W[P + 2 * U_FS, j] != W[_PL + 7 + jt, j] or W[P + 2 * U_IEPS, j] != 0.0
+                    or W[P + 2 * U_JR, j] != 0.0
+                )  # fmt: skip
     cbuf = np.zeros((n_cd + 1, 2, BLOCK))  # commands of the last n_cd + 1 samples
     mbuf = np.zeros((n_md + 1, 4, BLOCK))  # measurements of the last n_md + 1 samples
 
@@ -430,7 +446,17 @@ def _run_block(
                     for j in range(nb):
                         sense(j, k, 0, False)
                         sense(j, k, 1, False)
-                if n_md > 0:
+                if n_md > 0 and md_all:  # one slot for the block: copies that vectorise
+                    rs = mslot - n_md
+                    rs = rs + (n_md + 1) if rs < 0 else rs
+                    rs = rs if k >= n_md else 0
+                    for j in range(nb):
+                        for r in range(4):
+                            mbuf[mslot, r, j] = W[_QM + r, j]
+                    for j in range(nb):
+                        for r in range(4):
+                            W[_QM + r, j] = mbuf[rs, r, j]
+                elif n_md > 0:
                     for j in range(nb):
                         delay_measurement(j, k, mslot)
                 for j in range(nb):
@@ -470,6 +496,20 @@ def _run_block(
                 for j in range(nb):
                     W[_UD, j] = W[_TAU1, j]
                     W[_UD + 1, j] = W[_TAU2, j]
+            elif cd_all:  # one slot for the block
+                rs = cslot - n_cd
+                rs = rs + (n_cd + 1) if rs < 0 else rs
+                for j in range(nb):
+                    cbuf[cslot, 0, j] = W[_TAU1, j]
+                    cbuf[cslot, 1, j] = W[_TAU2, j]
+                if k >= n_cd:
+                    for j in range(nb):
+                        W[_UD, j] = cbuf[rs, 0, j]
+                        W[_UD + 1, j] = cbuf[rs, 1, j]
+                else:
+                    for j in range(nb):
+                        W[_UD, j] = 0.0
+                        W[_UD + 1, j] = 0.0
             else:
                 for j in range(nb):
                     cbuf[cslot, 0, j] = W[_TAU1, j]
@@ -535,7 +575,10 @@ def _run_block(
         (one vectorised loop; without friction terms if no arm of the block has friction),
         then the few it was not valid for in the exact mode."""
         if UNMODELLED:
-            rk4_block_ext(W, nb, h)
+            if plant_ext:
+                rk4_block_ext(W, nb, h)
+            else:
+                rk4_block(W, nb, h, friction)
         else:
             n_big = fast_pass(rk4_step_fast) if friction else fast_pass(rk4_step_fast_rigid)
             if n_big > 0:
@@ -637,12 +680,23 @@ def _run_block(
         if k == n_ctrl:
             break
         # ---- plant: n_sub RK4 steps with the torque held ----
+        swap = UNMODELLED and not plant_ext
+        if swap:  # the plain step's torque rows hold the delayed command meanwhile
+            for j in range(nb):
+                W[_TC, j] = W[_TAU1, j]
+                W[_TC + 1, j] = W[_TAU2, j]
+                W[_TAU1, j] = W[_UD, j]
+                W[_TAU2, j] = W[_UD + 1, j]
         for sub in range(n_sub):
             m = 2 * (k * n_sub + sub)
             if varying:
                 for mm in range(m + 1, m + 3):  # t + h/2, t + h (one copy of the code)
                     disturbance(mm)
             rk4()
+        if swap:
+            for j in range(nb):
+                W[_TAU1, j] = W[_TC, j]
+                W[_TAU2, j] = W[_TC + 1, j]
         # ---- divergence: mark, keep the failing state, restart the arm at rest ----
         n_bad = 0
         for j in range(nb):

@@ -1,17 +1,22 @@
-"""The extended plant's RK4 step of a whole block, compiled once for every law (numba).
+"""The plant's RK4 step of a whole block, compiled once for every law (numba).
 
-The loop's extended variant (:mod:`armlab.sim.loop`, ``UNMODELLED``) advances the plant
-with its actuators by calling :func:`rk4_block_ext` once per RK4 step and block.  Being a
-function of its own (not inlined into each law's loop) it is compiled once per machine,
-whatever the law, and its arm loop vectorises on its own: its only array is the block
-workspace ``W`` (:mod:`armlab.sim.workspace`), whose row stride it checks to be the
-constant ``_RS``, so that LLVM knows the distance between rows and needs no alias checks.
+Two functions advance the arms of a block workspace ``W`` (:mod:`armlab.sim.workspace`)
+by one RK4 step, each called once per step and block:
 
-Per arm, the step reads the state, the actuator state and the rate-limited command from
-their rows, ramps the command towards the delayed one at the RK4 stage times
-(:func:`armlab.sim.rk4.ramp`) and runs :func:`armlab.sim.rk4.rk4_step_ext`: every arm in
-the fast mode, then the arms it was not valid for again in the exact mode from the rows
-saved before the step.
+* :func:`rk4_block_ext`: the arm with its actuators, Stribeck friction, regularised sign
+  and rotor inertia (:func:`armlab.sim.rk4.rk4_step_ext`), for the loop's extended
+  variant (:mod:`armlab.sim.loop`, ``UNMODELLED``);
+* :func:`rk4_block`: the plain arm under the torque held in ``_TAU1``, ``_TAU2``
+  (:func:`armlab.sim.rk4.rk4_step`, the same arithmetic as the plain loop's inlined
+  step), for the extended variant's blocks whose arms have none of those plant parts (a
+  sensor or a delay only) and for the environments' kernel (:mod:`armlab.gym.kernel`).
+
+Being functions of their own (not inlined into each law's loop) they are compiled once
+per machine, whatever the law, and their arm loops vectorise on their own: their only
+array is ``W``, whose row stride they check to be the constant ``_RS``, so that LLVM knows
+the distance between rows and needs no alias checks.  Every arm runs in the fast mode
+(rotations of the sines and cosines), then the arms it was not valid for again in the
+exact mode from the rows saved before the step.
 """
 
 from __future__ import annotations
@@ -23,7 +28,15 @@ from numba import njit
 from armlab.model.unmodelled import U_C0, U_DYN, U_FS, U_IEPS, U_IVS, U_JR, U_RATE
 from armlab.numerics import inline_jit
 from armlab.numerics.fastmath import sincos
-from armlab.sim.rk4 import _turn_fast, ramp, rk4_step_ext, rk4_step_ext_exact
+from armlab.sim.rk4 import (
+    _turn_fast,
+    ramp,
+    rk4_step_exact,
+    rk4_step_ext,
+    rk4_step_ext_exact,
+    rk4_step_fast,
+    rk4_step_fast_rigid,
+)
 from armlab.sim.workspace import (
     _BIG,
     _BK,
@@ -40,6 +53,8 @@ from armlab.sim.workspace import (
     _RS,
     _S1,
     _S2,
+    _TAU1,
+    _TAU2,
     _UD,
     _UP,
     _UR,
@@ -171,3 +186,69 @@ def rk4_block_ext(W, nb, h):
         for j in range(nb):
             if W[_BIG, j] != 0.0:
                 step(j, True)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def rk4_block(W, nb, h, friction):
+    """One RK4 step of ``h`` s of the first ``nb`` arms of ``W`` under the torque (N m) of
+    the rows ``_TAU1``, ``_TAU2``; ``friction``: whether any of them has viscous or
+    Coulomb friction (else the step leaves those terms out, with the same numbers).  The
+    state before the step is left in ``_BK``."""
+    if W.shape[1] != _RS:
+        raise ValueError("the block workspace must have _RS columns")
+    nb = min(max(nb, 0), BLOCK)
+
+    def step(j, exact, kernel):
+        """Arm ``j`` with ``kernel`` (a step of :mod:`armlab.sim.rk4`) from its state rows
+        (fast modes, saving them to ``_BK``) or from ``_BK`` (``exact``); stores the new
+        state and its sines and cosines; returns 1.0 if the fast mode was not valid."""
+        src = _BK if exact else _Q1
+        x1 = W[src, j]
+        x2 = W[src + 1, j]
+        v1 = W[src + 2, j]
+        v2 = W[src + 3, j]
+        if exact:
+            s1, c1 = sincos(x1)
+            s2, c2 = sincos(x2)
+        else:
+            s1 = W[_S1, j]
+            c1 = W[_C1, j]
+            s2 = W[_S2, j]
+            c2 = W[_C2, j]
+            W[_BK, j] = x1
+            W[_BK + 1, j] = x2
+            W[_BK + 2, j] = v1
+            W[_BK + 3, j] = v2
+        y1, y2, w1, w2, big = kernel(
+            W[_PL, j], W[_PL + 1, j], W[_PL + 2, j], W[_PL + 3, j], W[_PL + 4, j],
+            W[_PL + 5, j], W[_PL + 6, j], W[_PL + 7, j], W[_PL + 8, j],
+            x1, x2, v1, v2, s1, c1, s2, c2, W[_TAU1, j], W[_TAU2, j],
+            W[_DA1, j], W[_DA2, j], W[_DH1, j], W[_DH2, j], W[_DN1, j], W[_DN2, j], h,
+        )  # fmt: skip
+        W[_Q1, j] = y1
+        W[_Q1 + 1, j] = y2
+        W[_W1, j] = w1
+        W[_W2, j] = w2
+        s1, c1 = sincos(y1)
+        s2, c2 = sincos(y2)
+        W[_S1, j] = s1
+        W[_C1, j] = c1
+        W[_S2, j] = s2
+        W[_C2, j] = c2
+        return big
+
+    n_big = 0
+    if friction:
+        for j in range(nb):
+            big = step(j, False, rk4_step_fast)
+            W[_BIG, j] = big
+            n_big += 1 if big != 0.0 else 0
+    else:
+        for j in range(nb):
+            big = step(j, False, rk4_step_fast_rigid)
+            W[_BIG, j] = big
+            n_big += 1 if big != 0.0 else 0
+    if n_big > 0:
+        for j in range(nb):
+            if W[_BIG, j] != 0.0:
+                step(j, True, rk4_step_exact)

@@ -83,6 +83,8 @@ N_ROWS_ALL = _UC + 2
 #   _VF    velocity filter output;  _QP: the previous measured angle
 #   _TS    the true state's sin q1, cos q1, sin q2, cos q2 while the law sees the measured
 #          ones (the true state itself waits in _BK, free between RK4 steps)
+#   _TC    the commanded torque while _TAU holds the delayed one for the plain RK4 step
+#          (blocks without actuator, Stribeck, regularised sign or rotor inertia)
 _UP = N_ROWS_ALL
 _ZA = _UP + 2 * N_UF
 _ZBK = _ZA + 4
@@ -94,4 +96,5 @@ _QM = _TA + 2
 _VF = _QM + 4
 _QP = _VF + 2
 _TS = _QP + 2
-N_ROWS_EXT = _TS + 4
+_TC = _TS + 4
+N_ROWS_EXT = _TC + 2
