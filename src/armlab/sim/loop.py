@@ -263,19 +263,17 @@ def _run_block(
                 noisy = noisy or sd != 0.0
                 sensing = sensing or (sd != 0.0 or W[_UP + 2 * U_QUANT + jt, j] != 0.0
                                       or W[_UP + 2 * U_DIFF + jt, j] != 0.0)  # fmt: skip
-        sensing = sensing or n_md > 0
-        for j in range(nb):  # a delay the same for every arm and joint is the usual case
-            for jt in range(2):
-                cd_all = cd_all and int(W[_UP + 2 * U_CDELAY + jt, j]) == n_cd
-                md_all = md_all and int(W[_UP + 2 * U_MDELAY + jt, j]) == n_md
-        for j in range(nb):  # any plant part beyond the plain arm's (else: the plain step)
-            for jt in range(2):
-                P = _UP + jt
+                P = _UP + jt  # any plant part beyond the plain arm's (else: the plain step)
                 plant_ext = plant_ext or (
                     W[P + 2 * U_DYN, j] != 0.0 or W[P + 2 * U_RATE, j] != math.inf
                     or W[P + 2 * U_FS, j] != W[_PL + 7 + jt, j] or W[P + 2 * U_IEPS, j] != 0.0
                     or W[P + 2 * U_JR, j] != 0.0
                 )  # fmt: skip
+        sensing = sensing or n_md > 0
+        for j in range(nb):  # a delay the same for every arm and joint is the usual case
+            for jt in range(2):
+                cd_all = cd_all and int(W[_UP + 2 * U_CDELAY + jt, j]) == n_cd
+                md_all = md_all and int(W[_UP + 2 * U_MDELAY + jt, j]) == n_md
     cbuf = np.zeros((n_cd + 1, 2, BLOCK))  # commands of the last n_cd + 1 samples
     mbuf = np.zeros((n_md + 1, 4, BLOCK))  # measurements of the last n_md + 1 samples
 
@@ -394,6 +392,11 @@ def _run_block(
         W[_QM + jt, j] = qm
         W[_QM + 2 + jt, j] = v
 
+    def back(slot, d, n):
+        """The ring-buffer slot ``d`` samples before ``slot`` in a buffer of ``n + 1``."""
+        rs = slot - d
+        return rs + (n + 1) if rs < 0 else rs
+
     def delay_measurement(j, k, slot):
         """Extended variant: the measurement of arm ``j`` at sample ``k`` into slot
         ``slot`` of the ring buffer, and the delayed one into ``_QM``."""
@@ -401,9 +404,7 @@ def _run_block(
             mbuf[slot, r, j] = W[_QM + r, j]
         for jt in range(2):
             d = int(W[_UP + 2 * U_MDELAY + jt, j])
-            rs = slot - d
-            rs = rs + (n_md + 1) if rs < 0 else rs
-            rs = rs if k >= d else 0
+            rs = back(slot, d, n_md) if k >= d else 0
             W[_QM + jt, j] = mbuf[rs, jt, j]
             W[_QM + 2 + jt, j] = mbuf[rs, 2 + jt, j]
 
@@ -447,9 +448,7 @@ def _run_block(
                         sense(j, k, 0, False)
                         sense(j, k, 1, False)
                 if n_md > 0 and md_all:  # one slot for the block: copies that vectorise
-                    rs = mslot - n_md
-                    rs = rs + (n_md + 1) if rs < 0 else rs
-                    rs = rs if k >= n_md else 0
+                    rs = back(mslot, n_md, n_md) if k >= n_md else 0
                     for j in range(nb):
                         for r in range(4):
                             mbuf[mslot, r, j] = W[_QM + r, j]
@@ -497,8 +496,7 @@ def _run_block(
                     W[_UD, j] = W[_TAU1, j]
                     W[_UD + 1, j] = W[_TAU2, j]
             elif cd_all:  # one slot for the block
-                rs = cslot - n_cd
-                rs = rs + (n_cd + 1) if rs < 0 else rs
+                rs = back(cslot, n_cd, n_cd)
                 for j in range(nb):
                     cbuf[cslot, 0, j] = W[_TAU1, j]
                     cbuf[cslot, 1, j] = W[_TAU2, j]
@@ -516,8 +514,7 @@ def _run_block(
                     cbuf[cslot, 1, j] = W[_TAU2, j]
                     for jt in range(2):
                         d = int(W[_UP + 2 * U_CDELAY + jt, j])
-                        rs = cslot - d
-                        rs = rs + (n_cd + 1) if rs < 0 else rs
+                        rs = back(cslot, d, n_cd)
                         W[_UD + jt, j] = cbuf[rs, jt, j] if k >= d else 0.0
 
     def step(j, exact, kernel):
