@@ -140,6 +140,35 @@ def test_noise_does_not_depend_on_threads_or_batch_splits():
     assert np.array_equal(one.trajectories[:, :, 7:13], part.trajectories, equal_nan=True)
 
 
+def test_a_run_gives_the_same_bits_alone_as_beside_arms_that_take_other_paths():
+    # Alone, a run with a sensor and delays only takes the plain RK4 step and block-wide
+    # delay slots; in one block with an actuator run and with other delays it takes the
+    # extended step and per-arm slots.  Each path must give the same numbers.
+    plant = TwoLinkArm(fc1=0.5)
+    base = Run(plant=plant, controller=CTRL, reference=THESIS_FAST, q0=Q0, seed=5)
+    sensed = Unmodelled(delay=Delay(command_periods=2, measurement_periods=1),
+                        sensor=Sensor(counts_per_rev=2**14, angle_noise=1e-4))  # fmt: skip
+    parts = [
+        sensed,
+        Unmodelled(delay=Delay(command_periods=1)),
+        Unmodelled(actuator=Actuator(model="first_order", rate_limit=800.0),
+                   friction=Friction(fs=0.8, coulomb_eps=0.02)),  # fmt: skip
+        Unmodelled(sensor=Sensor(velocity="difference"), delay=Delay(measurement_periods=3)),
+    ]
+    runs = [dataclasses.replace(base, seed=k, unmodelled=u) for k, u in enumerate(parts)]
+    cfg = dataclasses.replace(CFG, t_final=0.15)
+    mixed = simulate_batch(runs, cfg, record_stride=1, threads=1, warn=False)
+    for k, run in enumerate(runs):
+        alone = simulate_batch([run], cfg, record_stride=1, threads=1, warn=False)
+        assert np.array_equal(mixed.trajectories[:, :, k], alone.trajectories[:, :, 0],
+                              equal_nan=True), k  # fmt: skip
+        assert np.array_equal(mixed.measured[:, :, k], alone.measured[:, :, 0]), k
+        assert np.array_equal(mixed.final_state[k], alone.final_state[0]), k
+        for key in mixed.metrics:
+            assert np.array_equal(mixed.metrics[key][k], alone.metrics[key][0],
+                                  equal_nan=True), (k, key)  # fmt: skip
+
+
 @pytest.mark.parametrize(
     ("table", "words"),
     [
