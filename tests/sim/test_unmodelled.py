@@ -151,8 +151,10 @@ def test_a_run_gives_the_same_bits_alone_as_beside_arms_that_take_other_paths():
     parts = [
         sensed,
         Unmodelled(delay=Delay(command_periods=1)),
-        Unmodelled(actuator=Actuator(model="first_order", rate_limit=800.0),
-                   friction=Friction(fs=0.8, coulomb_eps=0.02)),  # fmt: skip
+        Unmodelled(
+            actuator=Actuator(model="first_order", rate_limit=800.0),
+            friction=Friction(fs=0.8, coulomb_eps=0.02),
+        ),  # fmt: skip
         Unmodelled(sensor=Sensor(velocity="difference"), delay=Delay(measurement_periods=3)),
     ]
     runs = [dataclasses.replace(base, seed=k, unmodelled=u) for k, u in enumerate(parts)]
