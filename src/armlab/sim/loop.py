@@ -15,8 +15,10 @@ parallel threads.
 Per control period ``Tc = n_sub h`` the loop: calls the law, clips the torque to
 ``tau_max``, accumulates the metrics (one loop over the arms for the three), records on
 request, and then integrates the plant ``n_sub`` RK4 steps of ``h`` seconds with the torque
-held (zero-order hold).  Each RK4 step (:mod:`armlab.sim.rk4`) also takes the sines and
-cosines of its new state, which the law and the next step's first stage share.
+held (zero-order hold).  The RK4 step of a block is compiled once for every law, not
+inlined into each law's loop (:mod:`armlab.sim.plant_step`: it vectorises there on its
+own, and each law's loop compiles in about two thirds of the time); it also takes the
+sines and cosines of the new state, which the law and the next step's first stage share.
 Disturbances are evaluated at the RK4 stage times ``t``, ``t + h/2`` and ``t + h``; when a
 batch has only constant ones they are set once.  The loop is compiled with floating-point
 contraction (``fastmath={"contract"}``: a * b + c as one fused multiply-add, one rounding
@@ -71,10 +73,8 @@ from armlab.model.unmodelled import (
 from armlab.numerics.fastmath import clip, fmax, sincos
 from armlab.numerics.rng import hash_normal, hash_normal_fast, hash_uniform
 from armlab.sim.plant_step import rk4_block, rk4_block_ext
-from armlab.sim.rk4 import rk4_step_exact, rk4_step_fast, rk4_step_fast_rigid
 from armlab.sim.workspace import (
     _AC,
-    _BIG,
     _BK,
     _C1,
     _C2,
@@ -517,71 +517,15 @@ def _run_block(
                         rs = back(cslot, d, n_cd)
                         W[_UD + jt, j] = cbuf[rs, jt, j] if k >= d else 0.0
 
-    def step(j, exact, kernel):
-        """RK4 step of arm ``j`` with ``kernel`` (a function of :mod:`armlab.sim.rk4`): from
-        the state rows, saving them to ``_BK`` (fast modes), or from ``_BK`` (``exact``).
-        Stores the new state and its sines and cosines; returns 1.0 if the fast mode was
-        not valid for the arm."""
-        src = _BK if exact else _Q1
-        x1 = W[src, j]
-        x2 = W[src + 1, j]
-        v1 = W[src + 2, j]
-        v2 = W[src + 3, j]
-        if exact:
-            s1, c1 = sincos(x1)
-            s2, c2 = sincos(x2)
-        else:
-            s1 = W[_S1, j]
-            c1 = W[_C1, j]
-            s2 = W[_S2, j]
-            c2 = W[_C2, j]
-            W[_BK, j] = x1
-            W[_BK + 1, j] = x2
-            W[_BK + 2, j] = v1
-            W[_BK + 3, j] = v2
-        y1, y2, w1, w2, big = kernel(
-            W[_PL, j], W[_PL + 1, j], W[_PL + 2, j], W[_PL + 3, j], W[_PL + 4, j],
-            W[_PL + 5, j], W[_PL + 6, j], W[_PL + 7, j], W[_PL + 8, j],
-            x1, x2, v1, v2, s1, c1, s2, c2, W[_TAU1, j], W[_TAU2, j],
-            W[_DA1, j], W[_DA2, j], W[_DH1, j], W[_DH2, j], W[_DN1, j], W[_DN2, j], h,
-        )  # fmt: skip
-        W[_Q1, j] = y1
-        W[_Q2, j] = y2
-        W[_W1, j] = w1
-        W[_W2, j] = w2
-        s1, c1 = sincos(y1)
-        s2, c2 = sincos(y2)
-        W[_S1, j] = s1
-        W[_C1, j] = c1
-        W[_S2, j] = s2
-        W[_C2, j] = c2
-        return big
-
-    def fast_pass(kernel):
-        """Every arm in a fast mode; returns how many it was not valid for (an integer
-        count: a float sum would need reassociation to vectorise)."""
-        n_big = 0
-        for j in range(nb):
-            big = step(j, False, kernel)
-            W[_BIG, j] = big
-            n_big += 1 if big != 0.0 else 0
-        return n_big
-
     def rk4():
-        """One RK4 step of ``h`` s for every arm, torque held: all arms in a fast mode
-        (one vectorised loop; without friction terms if no arm of the block has friction),
-        then the few it was not valid for in the exact mode."""
-        if UNMODELLED:
-            if plant_ext:
-                rk4_block_ext(W, nb, h)
-            else:
-                rk4_block(W, nb, h, friction)
+        """One RK4 step of ``h`` s for every arm, torque held
+        (:mod:`armlab.sim.plant_step`: every arm in a fast mode, in one vectorised loop,
+        without friction terms if no arm of the block has friction, then the few it was
+        not valid for in the exact mode)."""
+        if UNMODELLED and plant_ext:
+            rk4_block_ext(W, nb, h)
         else:
-            n_big = fast_pass(rk4_step_fast) if friction else fast_pass(rk4_step_fast_rigid)
-            if n_big > 0:
-                for j in range(nb):
-                    if W[_BIG, j] != 0.0:
-                        step(j, True, rk4_step_exact)
+            rk4_block(W, nb, h, friction)
         if varying:  # the disturbance at t + h is that at t of the next step
             for j in range(nb):
                 W[_DA1, j] = W[_DN1, j]

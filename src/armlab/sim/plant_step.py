@@ -7,9 +7,9 @@ by one RK4 step, each called once per step and block:
   and rotor inertia (:func:`armlab.sim.rk4.rk4_step_ext`), for the loop's extended
   variant (:mod:`armlab.sim.loop`, ``UNMODELLED``);
 * :func:`rk4_block`: the plain arm under the torque held in ``_TAU1``, ``_TAU2``
-  (:func:`armlab.sim.rk4.rk4_step`, the same arithmetic as the plain loop's inlined
-  step), for the extended variant's blocks whose arms have none of those plant parts (a
-  sensor or a delay only) and for the environments' kernel (:mod:`armlab.gym.kernel`).
+  (:func:`armlab.sim.rk4.rk4_step`), for the plain loop, for the extended variant's
+  blocks whose arms have none of those plant parts (a sensor or a delay only) and for the
+  environments' kernel (:mod:`armlab.gym.kernel`).
 
 Being functions of their own (not inlined into each law's loop) they are compiled once
 per machine, whatever the law, and their arm loops vectorise on their own: their only
