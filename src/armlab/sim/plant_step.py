@@ -237,17 +237,17 @@ def rk4_block(W, nb, h, friction):
         W[_C2, j] = c2
         return big
 
-    n_big = 0
-    if friction:
+    def fast_pass(kernel):
+        """Every arm in a fast mode; how many it was not valid for (an integer count: a
+        float sum would need reassociation to vectorise)."""
+        n_big = 0
         for j in range(nb):
-            big = step(j, False, rk4_step_fast)
+            big = step(j, False, kernel)
             W[_BIG, j] = big
             n_big += 1 if big != 0.0 else 0
-    else:
-        for j in range(nb):
-            big = step(j, False, rk4_step_fast_rigid)
-            W[_BIG, j] = big
-            n_big += 1 if big != 0.0 else 0
+        return n_big
+
+    n_big = fast_pass(rk4_step_fast) if friction else fast_pass(rk4_step_fast_rigid)
     if n_big > 0:
         for j in range(nb):
             if W[_BIG, j] != 0.0:
