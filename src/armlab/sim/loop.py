@@ -412,11 +412,22 @@ def _run_block(
         """Extended variant: the true state and its trig rows of arm ``j`` to ``_BK`` and
         ``_TS`` (free between RK4 steps), and what the law measured (``_QM``) into the
         state rows, with the trig rows of the measured angles."""
-        for r in range(4):
-            W[_BK + r, j] = W[_Q1 + r, j]
-            W[_TS + r, j] = W[_S1 + r, j]
+        # (the true trig values are selected as loaded values: ``a if c else W[row, j]``
+        # is a conditional load, which kept this loop scalar, at 30 ns per arm)
         x1 = W[_Q1, j]
         x2 = W[_Q2, j]
+        s1 = W[_S1, j]
+        c1 = W[_C1, j]
+        s2 = W[_S2, j]
+        c2 = W[_C2, j]
+        W[_BK, j] = x1
+        W[_BK + 1, j] = x2
+        W[_BK + 2, j] = W[_W1, j]
+        W[_BK + 3, j] = W[_W2, j]
+        W[_TS, j] = s1
+        W[_TS + 1, j] = c1
+        W[_TS + 2, j] = s2
+        W[_TS + 3, j] = c2
         m1 = W[_QM, j]
         m2 = W[_QM + 1, j]
         W[_Q1, j] = m1
@@ -425,10 +436,10 @@ def _run_block(
         W[_W2, j] = W[_QM + 3, j]
         ms1, mc1 = sincos(m1)
         ms2, mc2 = sincos(m2)
-        W[_S1, j] = ms1 if m1 != x1 else W[_S1, j]
-        W[_C1, j] = mc1 if m1 != x1 else W[_C1, j]
-        W[_S2, j] = ms2 if m2 != x2 else W[_S2, j]
-        W[_C2, j] = mc2 if m2 != x2 else W[_C2, j]
+        W[_S1, j] = ms1 if m1 != x1 else s1
+        W[_C1, j] = mc1 if m1 != x1 else c1
+        W[_S2, j] = ms2 if m2 != x2 else s2
+        W[_C2, j] = mc2 if m2 != x2 else c2
 
     def control(t, after, first, k):
         """Law, torque clip and metrics of every arm at sample time ``t``.  The plain
