@@ -142,8 +142,9 @@ def test_noise_does_not_depend_on_threads_or_batch_splits():
 
 def test_a_run_gives_the_same_bits_alone_as_beside_arms_that_take_other_paths():
     # Alone, a run with a sensor and delays only takes the plain RK4 step and block-wide
-    # delay slots; in one block with an actuator run and with other delays it takes the
-    # extended step and per-arm slots.  Each path must give the same numbers.
+    # delay slots, and one with an actuator only the extended step without the Stribeck
+    # and tanh terms; in one block with a Stribeck run and with other delays they take the
+    # full extended step and per-arm slots.  Each path must give the same numbers.
     plant = TwoLinkArm(fc1=0.5)
     base = Run(plant=plant, controller=CTRL, reference=THESIS_FAST, q0=Q0, seed=5)
     sensed = Unmodelled(delay=Delay(command_periods=2, measurement_periods=1),
@@ -156,6 +157,7 @@ def test_a_run_gives_the_same_bits_alone_as_beside_arms_that_take_other_paths():
             friction=Friction(fs=0.8, coulomb_eps=0.02),
         ),  # fmt: skip
         Unmodelled(sensor=Sensor(velocity="difference"), delay=Delay(measurement_periods=3)),
+        Unmodelled(actuator=Actuator(model="dc_motor")),  # rotor inertia on the diagonal
     ]
     runs = [dataclasses.replace(base, seed=k, unmodelled=u) for k, u in enumerate(parts)]
     cfg = dataclasses.replace(CFG, t_final=0.15)

@@ -115,26 +115,15 @@ def stribeck_level(fc: float, fs: float, inv_vs: float, qd: float) -> float:
 
 
 @inline_jit
-def accel_ext(
-    a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2, jr1, jr2,
-    c1, s2, c2, c12, qd1, qd2, u1, u2,
+def _accel_inertia(
+    a1, a2, a3, g1, g2, jr1, jr2, c1, s2, c2, c12, qd1, qd2, r1u, r2u
 ) -> tuple[float, float]:  # fmt: skip
-    """:func:`accel` with Stribeck friction, a regularised sign and the actuators' rotor
-    inertia ``jr`` (kg m^2, at the joint) on the diagonal of the mass matrix.  ``iv`` is
-    the reciprocal Stribeck velocity and ``ie`` the reciprocal regularisation width (s/rad;
-    ``ie = 0``: the sign itself).
+    """:func:`accel_rigid` with the actuators' rotor inertia ``jr`` (kg m^2, at the joint)
+    on the diagonal of the mass matrix, under the torque ``r`` (N m) left after friction.
 
-    With ``fs = fc``, ``ie = 0`` and ``jr = 0`` it gives :func:`accel`'s numbers bit for
-    bit: the friction is ``u - b qd - fc sgn(qd)`` in the same order, and the determinant
-    ``(a1 a2 - (a3 c2)^2) + (jr2 M11 + jr1 (a2 + jr2))`` (that of
-    ``M + diag(jr1, jr2)``) adds an exact zero.
+    The determinant ``(a1 a2 - (a3 c2)^2) + (jr2 M11 + jr1 (a2 + jr2))`` (that of
+    ``M + diag(jr1, jr2)``) adds an exact zero for ``jr = 0``.
     """
-    f1 = stribeck_level(fc1, fs1, iv1, qd1)
-    f2 = stribeck_level(fc2, fs2, iv2, qd2)
-    w1 = stribeck_sign(qd1, ie1)
-    w2 = stribeck_sign(qd2, ie2)
-    r1u = u1 - b1 * qd1 - f1 * w1
-    r2u = u2 - b2 * qd2 - f2 * w2
     ac2 = a3 * c2
     m12 = a2 + ac2
     m11 = a1 + m12 + ac2
@@ -147,3 +136,40 @@ def accel_ext(
     det0 = a1 * a2 - ac2 * ac2
     inv_det = 1.0 / (det0 + (jr2 * m11 + jr1 * n22))
     return (n22 * r1 - m12 * r2) * inv_det, (n11 * r2 - m12 * r1) * inv_det
+
+
+@inline_jit
+def accel_ext(
+    a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2, jr1, jr2,
+    c1, s2, c2, c12, qd1, qd2, u1, u2,
+) -> tuple[float, float]:  # fmt: skip
+    """:func:`accel` with Stribeck friction, a regularised sign and the actuators' rotor
+    inertia ``jr`` (kg m^2, at the joint) on the diagonal of the mass matrix.  ``iv`` is
+    the reciprocal Stribeck velocity and ``ie`` the reciprocal regularisation width (s/rad;
+    ``ie = 0``: the sign itself).
+
+    With ``fs = fc``, ``ie = 0`` and ``jr = 0`` it gives :func:`accel`'s numbers bit for
+    bit: the friction is ``u - b qd - fc sgn(qd)`` in the same order, and the determinant
+    (:func:`_accel_inertia`) adds an exact zero.
+    """
+    f1 = stribeck_level(fc1, fs1, iv1, qd1)
+    f2 = stribeck_level(fc2, fs2, iv2, qd2)
+    w1 = stribeck_sign(qd1, ie1)
+    w2 = stribeck_sign(qd2, ie2)
+    return _accel_inertia(a1, a2, a3, g1, g2, jr1, jr2, c1, s2, c2, c12, qd1, qd2,
+                          u1 - b1 * qd1 - f1 * w1, u2 - b2 * qd2 - f2 * w2)  # fmt: skip
+
+
+@inline_jit
+def accel_ext_coulomb(
+    a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2, jr1, jr2,
+    c1, s2, c2, c12, qd1, qd2, u1, u2,
+) -> tuple[float, float]:  # fmt: skip
+    """:func:`accel_ext` of arms whose friction is :func:`accel`'s, ``b qd + fc sgn(qd)``
+    (``fs = fc``, ``ie = 0``; ``fs``, ``iv``, ``ie`` are unused): the same numbers bit for
+    bit, without the Stribeck ``exp`` and the ``tanh``, which are most of the extended
+    step's cost.  The plant step uses it for blocks of arms without those terms.
+    """
+    return _accel_inertia(a1, a2, a3, g1, g2, jr1, jr2, c1, s2, c2, c12, qd1, qd2,
+                          u1 - b1 * qd1 - fc1 * sgn(qd1),
+                          u2 - b2 * qd2 - fc2 * sgn(qd2))  # fmt: skip

@@ -25,6 +25,7 @@ import math
 
 from numba import njit
 
+from armlab.model.dynamics import accel_ext, accel_ext_coulomb
 from armlab.model.unmodelled import U_C0, U_DYN, U_FS, U_IEPS, U_IVS, U_JR, U_RATE
 from armlab.numerics import inline_jit
 from armlab.numerics.fastmath import sincos
@@ -70,7 +71,14 @@ from armlab.sim.workspace import (
 @inline_jit
 def _rk4_step_ext_fast(pl, fr, x, z, ca, cb, u, d, h):
     """:func:`armlab.sim.rk4.rk4_step_ext` in fast mode (inlined, where it vectorises)."""
-    return rk4_step_ext(_turn_fast, pl, fr, x, z, ca, cb, u, d, h)
+    return rk4_step_ext(_turn_fast, accel_ext, pl, fr, x, z, ca, cb, u, d, h)
+
+
+@inline_jit
+def _rk4_step_ext_fast_coulomb(pl, fr, x, z, ca, cb, u, d, h):
+    """:func:`_rk4_step_ext_fast` of arms without Stribeck friction and regularised sign
+    (the same numbers for them, without ``exp`` and ``tanh``)."""
+    return rk4_step_ext(_turn_fast, accel_ext_coulomb, pl, fr, x, z, ca, cb, u, d, h)
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -92,9 +100,19 @@ def rk4_block_ext(W, nb, h):
         raise ValueError("the block workspace must have _RS columns")
     nb = min(max(nb, 0), BLOCK)
 
-    def step(j, exact):
+    # any arm with Stribeck friction or a regularised sign (else the fast pass goes
+    # without their exp and tanh: half of the step's cost, and the same numbers)
+    stribeck = False
+    for j in range(nb):
+        for jt in range(2):
+            stribeck = stribeck or (W[_UP + 2 * U_FS + jt, j] != W[_PL + 7 + jt, j]
+                                    or W[_UP + 2 * U_IEPS + jt, j] != 0.0)  # fmt: skip
+
+    def step(j, exact, full):
         """Arm ``j`` from its state rows (fast mode, saving them) or from the saved rows
-        (``exact``); stores the new state; returns 1.0 if the fast mode was not valid."""
+        (``exact``); stores the new state; returns 1.0 if the fast mode was not valid.
+        ``full`` False (a constant at each call): the fast mode without the Stribeck and
+        regularised-sign terms."""
         src = _BK if exact else _Q1
         zs = _ZBK if exact else _ZA
         us = _URB if exact else _UR
@@ -156,8 +174,10 @@ def rk4_block_ext(W, nb, h):
         # fmt: on
         if exact:
             y = rk4_step_ext_exact(pl, fr, x, z, ca, cb, u, d, h)
-        else:
+        elif full:
             y = _rk4_step_ext_fast(pl, fr, x, z, ca, cb, u, d, h)
+        else:
+            y = _rk4_step_ext_fast_coulomb(pl, fr, x, z, ca, cb, u, d, h)
         y1, y2, w1, w2, na1, nb1, na2, nb2, big = y
         W[_Q1, j] = y1
         W[_Q1 + 1, j] = y2
@@ -178,14 +198,20 @@ def rk4_block_ext(W, nb, h):
         return big
 
     n_big = 0  # an integer count: a float sum would need reassociation to vectorise
-    for j in range(nb):
-        big = step(j, False)
-        W[_BIG, j] = big
-        n_big += 1 if big != 0.0 else 0
+    if stribeck:
+        for j in range(nb):
+            big = step(j, False, True)
+            W[_BIG, j] = big
+            n_big += 1 if big != 0.0 else 0
+    else:
+        for j in range(nb):
+            big = step(j, False, False)
+            W[_BIG, j] = big
+            n_big += 1 if big != 0.0 else 0
     if n_big > 0:
         for j in range(nb):
             if W[_BIG, j] != 0.0:
-                step(j, True)
+                step(j, True, True)
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})

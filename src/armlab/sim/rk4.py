@@ -144,11 +144,13 @@ def _act(dyn, c0, c1, c2, c3, c4, c5, c6, c7, u, za, zb, qd):
 
 
 @inline_jit
-def rk4_step_ext(turn, pl, fr, x, z, ca, cb, u, d, h):
+def rk4_step_ext(turn, acc, pl, fr, x, z, ca, cb, u, d, h):
     """:func:`rk4_step` of the arm with its actuators: one RK4 step of ``h`` s of the state
-    ``(q, qd, za, zb)``, with :func:`armlab.model.dynamics.accel_ext`.
+    ``(q, qd, za, zb)``, with :func:`armlab.model.dynamics.accel_ext` (or its form ``acc``).
 
-    The arguments are tuples (a call of more than 30 arguments is one that numba cannot
+    ``turn`` is as in :func:`rk4_step`; ``acc`` is ``accel_ext``, or ``accel_ext_coulomb``
+    for arms without Stribeck friction and regularised sign (compile-time choices).  The
+    other arguments are tuples (a call of more than 30 arguments is one that numba cannot
     inline): ``pl`` the plant row (``PLANT_FIELDS``); ``fr`` the Stribeck rows
     ``(fs1, fs2, 1/vs1, 1/vs2, 1/eps1, 1/eps2)`` (``1/eps`` 0 for none) and the rotor
     inertia ``(jr1, jr2)``; ``x`` the
@@ -176,7 +178,7 @@ def rk4_step_ext(turn, pl, fr, x, z, ca, cb, u, d, h):
     # stage 1
     t1, ka1, kb1 = _act(e1, p01, p11, p21, p31, p41, p51, p61, p71, ua1, za1, zb1, v1)
     t2, ka2, kb2 = _act(e2, p02, p12, p22, p32, p42, p52, p62, p72, ua2, za2, zb2, v2)
-    k1a, k1b = accel_ext(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2,
+    k1a, k1b = acc(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2,
                          jr1, jr2, c1, s2, c2, c1 * c2 - s1 * s2, v1, v2, t1 + da1,
                          t2 + da2)  # fmt: skip
     # stage 2: q + h/2 qd
@@ -194,7 +196,7 @@ def rk4_step_ext(turn, pl, fr, x, z, ca, cb, u, d, h):
     S2, C2 = turn(s2, c2, x2, d2)
     t1, la1, lb1 = _act(e1, p01, p11, p21, p31, p41, p51, p61, p71, uh1, qa1, qb1, p1)
     t2, la2, lb2 = _act(e2, p02, p12, p22, p32, p42, p52, p62, p72, uh2, qa2, qb2, p2)
-    k2a, k2b = accel_ext(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2,
+    k2a, k2b = acc(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2,
                          jr1, jr2, C1, S2, C2, C1 * C2 - S1 * S2, p1, p2, t1 + dh1,
                          t2 + dh2)  # fmt: skip
     # stage 3: q + h/2 qd_2
@@ -212,7 +214,7 @@ def rk4_step_ext(turn, pl, fr, x, z, ca, cb, u, d, h):
     S2, C2 = turn(s2, c2, x2, d2)
     t1, na1, nb1 = _act(e1, p01, p11, p21, p31, p41, p51, p61, p71, uh1, ra1, rb1, z1)
     t2, na2, nb2 = _act(e2, p02, p12, p22, p32, p42, p52, p62, p72, uh2, ra2, rb2, z2)
-    k3a, k3b = accel_ext(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2,
+    k3a, k3b = acc(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2,
                          jr1, jr2, C1, S2, C2, C1 * C2 - S1 * S2, z1, z2, t1 + dh1,
                          t2 + dh2)  # fmt: skip
     # stage 4: q + h qd_3
@@ -230,7 +232,7 @@ def rk4_step_ext(turn, pl, fr, x, z, ca, cb, u, d, h):
     S2, C2 = turn(s2, c2, x2, d2)
     t1, oa1, ob1 = _act(e1, p01, p11, p21, p31, p41, p51, p61, p71, un1, sa1, sb1, w1)
     t2, oa2, ob2 = _act(e2, p02, p12, p22, p32, p42, p52, p62, p72, un2, sa2, sb2, w2)
-    k4a, k4b = accel_ext(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2,
+    k4a, k4b = acc(a1, a2, a3, g1, g2, b1, b2, fc1, fc2, fs1, fs2, iv1, iv2, ie1, ie2,
                          jr1, jr2, C1, S2, C2, C1 * C2 - S1 * S2, w1, w2, t1 + dn1,
                          t2 + dn2)  # fmt: skip
     big = 1.0 if (m1 > ROT_MAX or m2 > ROT_MAX) else 0.0
@@ -250,7 +252,7 @@ def rk4_step_ext(turn, pl, fr, x, z, ca, cb, u, d, h):
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def rk4_step_ext_exact(pl, fr, x, z, ca, cb, u, d, h):
     """:func:`rk4_step_ext` in exact mode, compiled once (the reported arms only)."""
-    return rk4_step_ext(_turn_exact, pl, fr, x, z, ca, cb, u, d, h)
+    return rk4_step_ext(_turn_exact, accel_ext, pl, fr, x, z, ca, cb, u, d, h)
 
 
 @inline_jit
