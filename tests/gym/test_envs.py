@@ -139,7 +139,7 @@ def test_residual_smc_with_zero_action_is_simulate_bit_for_bit_with_every_distur
     state = np.array([r["state"] for r in rows])
     np.testing.assert_array_equal(state[:, :2], res.q)
     np.testing.assert_array_equal(state[:, 2:], res.qd)
-    # what the law got: the loop's sensor (the same counter streams 4-7, the same seed)
+    # what the law got: the loop's sensor (the same counter streams 4-5, the same seed)
     measured = np.array([r["measured"] for r in rows])
     if sensor is None:
         np.testing.assert_array_equal(measured, state)

@@ -82,11 +82,13 @@ def _splitmix_uniform(seed: int, stream: int, index: int) -> float:
     return (x >> 11) * 2.0**-53
 
 
-def gauss(seed: int, stream: int, index: int) -> float:
-    """Box-Muller (first output) of two counter-based uniforms."""
+def gauss(seed: int, stream: int, index: int, second: bool = False) -> float:
+    """Box-Muller of two counter-based uniforms: its first output (``second``: its
+    second, the sine)."""
     u1 = _splitmix_uniform(seed, 2 * stream, index)
     u2 = _splitmix_uniform(seed, 2 * stream + 1, index)
-    return math.sqrt(-2.0 * math.log(1.0 - u1)) * math.cos(2.0 * math.pi * u2)
+    trig = math.sin if second else math.cos
+    return math.sqrt(-2.0 * math.log(1.0 - u1)) * trig(2.0 * math.pi * u2)
 
 
 def simulate_oracle_unmodelled(plant, nominal, ref, *, q0, t_final, h, n_sub, K, lam, phi,
@@ -191,7 +193,7 @@ def simulate_oracle_unmodelled(plant, nominal, ref, *, q0, t_final, h, n_sub, K,
             else:
                 v = qd[j]
             if sen.rate_noise[j] > 0:
-                v += sen.rate_noise[j] * gauss(seed, 6 + j, k)
+                v += sen.rate_noise[j] * gauss(seed, 4 + j, k, second=True)
             qm[j], vm[j] = x, v
         qm_prev = qm.copy()
         meas.append((qm, vm))

@@ -16,7 +16,7 @@ from armlab.numerics.fastmath import (
     sincos,
     tanh,
 )
-from armlab.numerics.rng import hash_normal, hash_normal_fast, hash_uniform
+from armlab.numerics.rng import hash_normal, hash_normal_pair_fast, hash_uniform
 
 
 @njit
@@ -131,22 +131,22 @@ def _fast_many(x, seed):
     e = np.empty_like(x)
     t = np.empty_like(x)
     lg = np.empty_like(x)
-    z = np.empty(x.size)
     z0 = np.empty(x.size)
+    pair = np.empty((x.size, 2))
     for i in range(x.size):
         e[i] = exp_neg(-abs(x[i]))
         t[i] = tanh(x[i])
         lg[i] = log_unit(min(abs(x[i]) / 100.0, 1.0) + 2.0**-53)
-        z[i] = hash_normal_fast(seed, 3, i)
         z0[i] = hash_normal(seed, 3, i)
-    return e, t, lg, z, z0
+        pair[i, 0], pair[i, 1] = hash_normal_pair_fast(seed, 3, i)
+    return e, t, lg, z0, pair
 
 
 def test_polynomial_exp_tanh_log_and_fast_normals_match_libm():
     rng = np.random.default_rng(1)
     x = np.concatenate([rng.uniform(-60, 60, 100_000), rng.uniform(-0.02, 0.02, 50_000),
                         np.logspace(-15, 2, 2000), [0.0, 40.0, -40.0, 1e-300]])  # fmt: skip
-    e, t, lg, z, z0 = _fast_many(x, np.uint64(99))
+    e, t, lg, z0, pair = _fast_many(x, np.uint64(99))
     ref = np.exp(-np.abs(x))
     inside = np.abs(x) <= 40.0
     assert np.max(np.abs(e[inside] - ref[inside]) / ref[inside]) < 4e-16
@@ -155,4 +155,15 @@ def test_polynomial_exp_tanh_log_and_fast_normals_match_libm():
     assert np.all(np.abs(t) <= 1.0) and np.array_equal(np.sign(t), np.sign(np.tanh(x)))
     y = np.minimum(np.abs(x) / 100.0, 1.0) + 2.0**-53
     assert np.max(np.abs(lg - np.log(y)) / np.maximum(np.abs(np.log(y)), 1e-300)) < 4e-16
-    assert np.max(np.abs(z - z0)) < 1e-14  # the same normal numbers as hash_normal
+    # the pair's first: the same normal numbers as hash_normal
+    assert np.max(np.abs(pair[:, 0] - z0)) < 1e-14
+    # the pair's second: the sine of the same uniforms (recomputed here with libm); the
+    # two are uncorrelated standard normals
+    u1 = np.array([hash_uniform(np.uint64(99), 6, i) for i in range(x.size)])
+    u2 = np.array([hash_uniform(np.uint64(99), 7, i) for i in range(x.size)])
+    sine = np.sqrt(-2.0 * np.log(1.0 - u1)) * np.sin(2.0 * np.pi * u2)
+    assert np.max(np.abs(pair[:, 1] - sine)) < 1e-14
+    n = x.size  # 152,004 draws: the sample moments are within 5 standard errors
+    assert abs(pair[:, 1].mean()) < 5 / np.sqrt(n)
+    assert abs(pair[:, 1].std() - 1) < 5 / np.sqrt(2 * n)
+    assert abs(np.corrcoef(pair[:, 0], pair[:, 1])[0, 1]) < 5 / np.sqrt(n)

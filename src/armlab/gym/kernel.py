@@ -26,10 +26,10 @@ Per action, for every arm (:func:`step_arms`, blocks on numba threads):
 The sensor (argument ``sens``, rows ``S_*``: the scenario's ``[sensor]``,
 :class:`armlab.model.unmodelled.Sensor`) is the loop's ``measure`` without the
 measurement delay: at control sample ``k`` the angle is rounded to the encoder grid
-``dq floor(q / dq + 0.5)``, gets Gaussian noise ``hash_normal_fast(seed, 4 + joint, k)``,
-the rate (the plant's, or the backward difference of the measured angle through the filter
-``vf += alpha (raw - vf)``, held at the initial rate at ``k = 0``) gets
-``hash_normal_fast(seed, 6 + joint, k)``; ``seed`` is the episode's disturbance seed.  The
+``dq floor(q / dq + 0.5)``, gets Gaussian noise, the first normal of
+``hash_normal_pair_fast(seed, 4 + joint, k)``; the rate (the plant's, or the backward
+difference of the measured angle through the filter ``vf += alpha (raw - vf)``, held at
+the initial rate at ``k = 0``) gets the second; ``seed`` is the episode's disturbance seed.  The
 same arithmetic in the same order as the loop's, so that a residual environment with zero
 action and a sensor repeats :func:`armlab.sim.simulate` bit for bit too.  With every
 sensor entry 0 the measurement is the true state.
@@ -50,7 +50,7 @@ from numba import njit, prange
 from armlab.disturbance.layout import F_TAB
 from armlab.gym.disturbance import disturbance_at
 from armlab.numerics.fastmath import clip, sincos
-from armlab.numerics.rng import hash_normal_fast
+from armlab.numerics.rng import hash_normal_pair_fast
 from armlab.sim.loop import (
     _C1,
     _C2,
@@ -152,9 +152,8 @@ def measure_arms(P, i0, nb, seeds, sens, noisy, Tc, every, only):
             qm = dq * math.floor(q / dq + 0.5) if dq != 0.0 else q
             zq = 0.0
             zr = 0.0
-            if noisy:
-                zq = hash_normal_fast(seed, 4 + jt, k)
-                zr = hash_normal_fast(seed, 6 + jt, k)
+            if noisy:  # the two normals of one Box-Muller pair, as the loop
+                zq, zr = hash_normal_pair_fast(seed, 4 + jt, k)
             sq = sens[S_QNOISE, jt]
             sr = sens[S_RNOISE, jt]
             qm = qm + sq * zq if sq != 0.0 else qm
@@ -172,8 +171,10 @@ def measure_arms(P, i0, nb, seeds, sens, noisy, Tc, every, only):
             # sin, cos of the measured angle (the true state's where it is the true angle,
             # as the loop's ``control``)
             ms, mc = sincos(qm)
-            L[17 + 2 * jt, j] = ms if qm != q else L[4 + 2 * jt, j]
-            L[18 + 2 * jt, j] = mc if qm != q else L[5 + 2 * jt, j]
+            ts = L[4 + 2 * jt, j]  # (loaded first: a conditional load keeps a loop scalar)
+            tc = L[5 + 2 * jt, j]
+            L[17 + 2 * jt, j] = ms if qm != q else ts
+            L[18 + 2 * jt, j] = mc if qm != q else tc
 
     if every:
         for j in range(nb):

@@ -55,11 +55,15 @@ def _uniform_inline(seed: np.uint64, stream: int, index: int) -> float:
 
 
 @inline_jit
-def hash_normal_fast(seed: np.uint64, stream: int, index: int) -> float:
-    """:func:`hash_normal` for vectorised loops: the same uniforms and Box-Muller form,
-    with the polynomial ``log`` and ``cos`` of :mod:`armlab.numerics.fastmath` (each within
-    a few 1e-16 of libm's, so the number agrees with :func:`hash_normal` to about 1e-15)."""
+def hash_normal_pair_fast(seed: np.uint64, stream: int, index: int) -> tuple[float, float]:
+    """Both outputs ``(r cos(2 pi u2), r sin(2 pi u2))``, ``r = sqrt(-2 log(1 - u1))``, of
+    the Box-Muller transform of :func:`hash_normal`'s uniforms ``u1``, ``u2``: two
+    independent standard normal numbers (Box and Muller, Ann. Math. Statist. 29(2), 1958)
+    for the cost of one, the first :func:`hash_normal`'s.  For vectorised loops: the
+    polynomial ``log`` and ``sincos`` of :mod:`armlab.numerics.fastmath` (each within a
+    few 1e-16 of libm's, so the first agrees with :func:`hash_normal` to about 1e-15)."""
     u1 = _uniform_inline(seed, 2 * stream, index)
     u2 = _uniform_inline(seed, 2 * stream + 1, index)
-    _, c = sincos(2.0 * math.pi * u2)
-    return math.sqrt(-2.0 * log_unit(1.0 - u1)) * c
+    s, c = sincos(2.0 * math.pi * u2)
+    r = math.sqrt(-2.0 * log_unit(1.0 - u1))
+    return r * c, r * s

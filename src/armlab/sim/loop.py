@@ -71,7 +71,7 @@ from armlab.model.unmodelled import (
     U_RNOISE,
 )  # fmt: skip
 from armlab.numerics.fastmath import clip, fmax, sincos
-from armlab.numerics.rng import hash_normal, hash_normal_fast, hash_uniform
+from armlab.numerics.rng import hash_normal, hash_normal_pair_fast, hash_uniform
 from armlab.sim.plant_step import rk4_block, rk4_block_ext
 from armlab.sim.workspace import (
     _AC,
@@ -374,9 +374,8 @@ def _run_block(
         qm = dq * math.floor(q / dq + 0.5) if dq != 0.0 else q
         zq = 0.0
         zr = 0.0
-        if noisy:
-            zq = hash_normal_fast(seeds[i0 + j], 4 + jt, k)
-            zr = hash_normal_fast(seeds[i0 + j], 6 + jt, k)
+        if noisy:  # angle and rate noise: the two normals of one Box-Muller pair
+            zq, zr = hash_normal_pair_fast(seeds[i0 + j], 4 + jt, k)
         sq = W[_UP + 2 * U_QNOISE + jt, j]
         sr = W[_UP + 2 * U_RNOISE + jt, j]
         qm = qm + sq * zq if sq != 0.0 else qm
