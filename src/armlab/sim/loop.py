@@ -582,10 +582,12 @@ def _run_block(
                 if UNMODELLED:
                     for jt in range(2):  # the torque at the joint at this sample
                         dyn = W[_UP + 2 * U_DYN + jt, j]
-                        za = W[_ZA + 2 * jt, j]
+                        tz = W[_UP + 2 * U_C7 + jt, j] * W[_ZA + 2 * jt, j]
                         inf_rate = W[_UP + 2 * U_RATE + jt, j] == math.inf
-                        ua = W[_UD + jt, j] if inf_rate else W[_UR + jt, j]
-                        W[_TA + jt, j] = W[_UP + 2 * U_C7 + jt, j] * za if dyn != 0.0 else ua
+                        ud = W[_UD + jt, j]  # (every row loaded: no conditional load)
+                        ur = W[_UR + jt, j]
+                        ua = ud if inf_rate else ur
+                        W[_TA + jt, j] = tz if dyn != 0.0 else ua
                         if not sensing:  # the law got the true state
                             W[_QM + jt, j] = W[_Q1 + jt, j]
                             W[_QM + 2 + jt, j] = W[_W1 + jt, j]
