@@ -188,14 +188,26 @@ def _single_rollout(env_cls, kw, seed, actions):
     return out
 
 
-@pytest.mark.parametrize("sensor", [None, SENSOR], ids=["true_state", "sensor"])
+#: Actuator (second order, rate limit), command and measurement delay, Stribeck friction
+#: with a regularised sign, and the sensor (``test_unmodelled.py``).
+UNMODELLED = {
+    "actuator.model": "second_order", "actuator.rate_limit": [3000.0, 2000.0],
+    "delay.command_periods": 2, "delay.measurement_periods": 1,
+    "plant.fc1": 0.2, "plant.fc2": 0.1, "plant.fs1": 0.5, "plant.fs2": 0.3,
+    "plant.coulomb_eps": 0.01, **{f"sensor.{k}": v for k, v in SENSOR.items()},
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("parts", [None, {f"sensor.{k}": v for k, v in SENSOR.items()},
+                                   UNMODELLED],
+                         ids=["true_state", "sensor", "actuator_delay_stribeck"])  # fmt: skip
 @pytest.mark.parametrize("env_id", armlab.gym.ENV_IDS)
-def test_vector_env_gives_the_transitions_of_single_envs_bit_for_bit(env_id, sensor):
+def test_vector_env_gives_the_transitions_of_single_envs_bit_for_bit(env_id, parts):
     n, steps = 5, 23
     scenario = short("thesis_dist3") if "Track" in env_id else Scenario.from_dict(REACH_SCENARIO)
     kw = {"scenario": scenario, "max_episode_steps": 7, "physics_steps": 4}
-    if sensor is not None:  # the sensor's noise, and the law reading it in residual mode
-        kw["scenario"] = scenario.with_overrides({f"sensor.{k}": v for k, v in sensor.items()})
+    if parts is not None:  # the sensor's noise, and the law reading it in residual mode
+        kw["scenario"] = scenario.with_overrides(parts)
         kw["residual"] = "smc"
     envs = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
     actions = np.random.default_rng(0).uniform(-1, 1, (steps, n, 2))

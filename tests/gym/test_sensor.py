@@ -1,7 +1,6 @@
 """The scenario's ``[sensor]`` in the environments (issue 12 item 4): what is observed is
 what the sensor measures, the reward is of the true arm, the noise is the seeded counter
-stream of the episode, and the parts of the unmodelled dynamics the environments do not
-run are refused by name.
+stream of the episode.
 
 The bit-for-bit comparisons with :func:`armlab.sim.simulate` and between the vector and the
 single environments are in ``test_envs.py`` (parametrised with a sensor).  These runs are
@@ -16,7 +15,6 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from armlab.errors import ParameterError
 from armlab.gym import ArmReachEnv, ArmTrackEnv, ArmTrackVectorEnv
 from armlab.scenarios import load_scenario
 
@@ -125,21 +123,3 @@ def test_vector_env_observes_each_arms_own_noise():
     np.testing.assert_array_equal(envs.unwrapped.arms.measured(), envs.unwrapped.arms.state())
     again, _ = envs.reset(seed=[4, 4, 5], options={"scenario": with_sensor(angle_noise=1e-3)})
     np.testing.assert_array_equal(again, obs)
-
-
-@pytest.mark.parametrize(
-    "table, match",
-    [({"actuator": {"model": "first_order"}}, r"\[actuator\] is not supported"),
-     ({"actuator": {"rate_limit": 100.0}}, r"\[actuator\] is not supported"),
-     ({"delay": {"command_periods": 1}}, r"\[delay\] is not supported"),
-     ({"delay": {"measurement_periods": 2}}, r"\[delay\] is not supported"),
-     ({"plant": {"coulomb_eps": 0.01}}, r"Stribeck friction \(the \[plant\] keys fs1, fs2"),
-     ({"plant": {"fs2": 0.5, "vs2": 0.1}}, r"Stribeck friction .* is not supported")],
-)  # fmt: skip
-def test_parts_the_environments_do_not_run_are_refused_by_name(table, match):
-    sc = {"name": "unsupported", "sim": {"t_final": 0.1, "transient": 0.0}, **table}
-    with pytest.raises(ParameterError, match=f"scenario `unsupported`: {match}"):
-        ArmTrackEnv(scenario=sc)
-    env = ArmTrackEnv(scenario=with_sensor(angle_noise=1e-3))
-    with pytest.raises(ParameterError, match="in the environments yet"):
-        env.reset(options={"scenario": sc})

@@ -25,14 +25,20 @@ from armlab.gym import kernel as K
 from armlab.model.unmodelled import (
     U_ALPHA,
     U_DIFF,
+    U_DYN,
+    U_FS,
+    U_IEPS,
+    U_IVS,
+    U_JR,
     U_QNOISE,
     U_QUANT,
+    U_RATE,
     U_RNOISE,
     Unmodelled,
+    check_friction,
     loop_rows,
 )
 from armlab.scenarios import Scenario, load_scenario
-from armlab.scenarios.schema import FRICTION_KEYS
 from armlab.sim.engine import SimConfig
 from armlab.sim.loop import _CP, _DPAR, _RS, CP_MAX
 
@@ -43,21 +49,24 @@ REACH_Q2_MAX = 0.9 * math.pi
 
 
 # ---- calling the compiled step ----------------------------------------------------
-class LawAddress(WrapperAddressProtocol):
-    """A compiled law (``LAW_SIGNATURE``) as a first-class function whose address is
+class FunctionAddress(WrapperAddressProtocol):
+    """A compiled function (a law of ``LAW_SIGNATURE``, the extended plant step of
+    :data:`armlab.gym.kernel.PLANT_SIGNATURE`) as a first-class function whose address is
     looked up once: passing the numba dispatcher itself makes numba look it up on
-    every call (two LLVM symbol look-ups, a large part of a one-arm step)."""
+    every call (two LLVM symbol look-ups, a large part of a one-arm step).  Compiles it,
+    or loads it from numba's disk cache, for ``signature`` if needed."""
 
-    def __init__(self, dispatcher) -> None:
-        cres = dispatcher.get_compile_result(K.LAW_SIGNATURE)
+    def __init__(self, dispatcher, signature=K.LAW_SIGNATURE) -> None:
+        cres = dispatcher.get_compile_result(signature)
         self._dispatcher = dispatcher  # keeps the machine code alive
+        self._signature = signature
         self._addr = cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name)
 
     def __wrapper_address__(self) -> int:
         return self._addr
 
     def signature(self):
-        return K.LAW_SIGNATURE
+        return self._signature
 
 
 _entry: dict[str, Any] = {}
@@ -72,13 +81,14 @@ def run_step(args: tuple) -> None:
     arms) with ``args``.
 
     The first call of each compiles it, or loads it from numba's disk cache, for these
-    argument types, the law a first-class function of ``LAW_SIGNATURE`` (one machine
+    argument types, the law a first-class function of ``LAW_SIGNATURE`` and the extended
+    plant step one of :data:`~armlab.gym.kernel.PLANT_SIGNATURE` (one machine
     code for every law, like the loop shared by all laws in :mod:`armlab.sim.kernels`).  Later
     calls go to the compiled entry points directly: the dispatcher's type resolution of
-    21 arguments (a first-class function among them) costs more than a one-arm step.
+    24 arguments (two first-class functions among them) costs more than a one-arm step.
     The callers (:class:`armlab.gym.arms.Arms`) always pass the same types.
     """
-    name = "parallel" if args[1] >= PARALLEL_MIN_ARMS else "serial"
+    name = "parallel" if args[2] >= PARALLEL_MIN_ARMS else "serial"
     entry = _entry.get(name)
     if entry is None:  # each variant compiled on first use (tests use the serial one only)
         import numba
@@ -93,6 +103,27 @@ def run_step(args: tuple) -> None:
 def new_workspace(n: int) -> np.ndarray:
     """A zeroed persistent workspace for ``n`` arms."""
     return np.zeros(((n + K.BLOCK - 1) // K.BLOCK, K.N_ROWS, _RS))
+
+
+def new_extended(n: int, upar: np.ndarray, xflags: np.ndarray) -> np.ndarray:
+    """The kernel's extended rows ``X`` of ``n`` arms (actuator at rest, empty delay
+    rings) with the loop's parameter rows ``upar``; no rows when ``xflags[XF_ON]`` is 0.
+    Raises :class:`ParameterError` when the delay rings would exceed the memory budget
+    (:mod:`armlab.sim.budget`)."""
+    n_blocks = (n + K.BLOCK - 1) // K.BLOCK
+    if not xflags[K.XF_ON]:
+        return np.zeros((n_blocks, 0, _RS))
+    n_cd, n_md = int(xflags[K.XF_CD]), int(xflags[K.XF_MD])
+    rows = K.x_rows(n_cd, n_md)
+    from armlab.sim.budget import check_budget
+
+    check_budget(8.0 * n_blocks * rows * _RS, None,
+                 what=f"`delay.command_periods` = {n_cd} and `delay.measurement_periods` = "
+                      f"{n_md} for {n} arms (a ring buffer per arm)",
+                 fix="use fewer arms or shorter delays")  # fmt: skip
+    X = np.zeros((n_blocks, rows, _RS))
+    X[:, K._X_UP : K._X_UP + upar.size, :] = upar[None, :, None]
+    return X
 
 
 def column(i: np.ndarray | int) -> tuple:
@@ -146,31 +177,50 @@ def resolve_scenario(scenario: Any, default: str | Scenario) -> Scenario:
     )
 
 
-#: Tables of the unmodelled dynamics the environments do not run yet (scenario key, part).
-UNSUPPORTED = (
-    ("[actuator]", "actuator"),
-    ("[delay]", "delay"),
-    (f"Stribeck friction (the [plant] keys {', '.join(FRICTION_KEYS)})", "friction"),
-)
-
-
-def sensor_rows(unmodelled: Unmodelled, name: str, period: float) -> np.ndarray:
-    """The kernel's ``sens`` rows (:data:`armlab.gym.kernel.S_QUANT` ...) of a run's
-    ``[sensor]``, from :func:`armlab.model.unmodelled.loop_rows` (the loop's own values,
-    ``period`` the action period in s); a clear error for the parts not supported here."""
-    for key, part in UNSUPPORTED:
-        if getattr(unmodelled, part).active:
-            raise ParameterError(
-                f"scenario `{name}`: {key} is not supported in the environments yet "
-                f"(armlab.gym runs the arm, disturbances and [sensor]); remove it, or "
-                f"simulate the scenario with armlab.sim"
-            )
-    rows = loop_rows([unmodelled], period)[:, 0]
+def sensor_rows(upar: np.ndarray) -> np.ndarray:
+    """The kernel's ``sens`` rows (:data:`armlab.gym.kernel.S_QUANT` ...) from a run's loop
+    rows ``upar`` (:func:`unmodelled_rows`)."""
     sens = np.zeros((K.N_SENS, 2))
     for r, u in ((K.S_QUANT, U_QUANT), (K.S_QNOISE, U_QNOISE), (K.S_RNOISE, U_RNOISE),
                  (K.S_DIFF, U_DIFF), (K.S_ALPHA, U_ALPHA)):  # fmt: skip
-        sens[r] = rows[2 * u : 2 * u + 2]
+        sens[r] = upar[2 * u : 2 * u + 2]
     return sens
+
+
+def unmodelled_rows(unmodelled: Unmodelled, plant: Any, name: str, period: float) -> tuple:
+    """The loop's rows ``upar`` (2 N_UF,) of a run's unmodelled dynamics and the kernel's
+    ``xflags`` (:data:`armlab.gym.kernel.XF_ON` ...).
+
+    ``upar`` is :func:`armlab.model.unmodelled.loop_rows` of ``unmodelled`` with the
+    action period ``period`` (s) and, where Stribeck friction is off, the static level set
+    to the plant's Coulomb level (``inv_vs`` 1), as :func:`armlab.sim.simulate_batch` sets
+    it: the loop's own values, so that a residual environment with zero action repeats
+    the loop bit for bit.  Raises :class:`ParameterError` (naming scenario ``name`` and the
+    key) for a Stribeck level below the Coulomb level.
+    """
+    fc = (plant.fc1, plant.fc2)
+    try:
+        check_friction(unmodelled.friction, fc)
+    except ParameterError as exc:
+        raise ParameterError(f"scenario `{name}`: {exc}") from None
+    upar = loop_rows([unmodelled], period)[:, 0]
+    for jt in range(2):
+        if unmodelled.friction.fs[jt] == 0:
+            upar[2 * U_FS + jt] = fc[jt]
+            upar[2 * U_IVS + jt] = 1.0
+    xflags = np.zeros(4, dtype=np.int64)
+    plant_part = False  # the parts the plain RK4 step does not have (the loop's plant_ext)
+    for jt in range(2):
+        plant_part = plant_part or bool(
+            upar[2 * U_DYN + jt] != 0.0 or upar[2 * U_RATE + jt] != math.inf
+            or upar[2 * U_FS + jt] != fc[jt] or upar[2 * U_IEPS + jt] != 0.0
+            or upar[2 * U_JR + jt] != 0.0
+        )  # fmt: skip
+    xflags[K.XF_PLANT] = plant_part
+    xflags[K.XF_CD] = unmodelled.delay.command_periods
+    xflags[K.XF_MD] = unmodelled.delay.measurement_periods
+    xflags[K.XF_ON] = plant_part or unmodelled.delay.active
+    return upar, xflags
 
 
 def env_config(sc: Scenario, physics_steps: int | None) -> SimConfig:
@@ -278,7 +328,15 @@ class Arms:
         if not np.all(np.isfinite(ref)):
             raise ParameterError(f"scenario `{sc.name}`: the reference is not finite")
         cd = compile_disturbances([run.disturbance], h=config.h, n_steps=n_ctrl * config.n_sub)
-        sens = sensor_rows(run.unmodelled, sc.name, config.period)
+        upar, xflags = unmodelled_rows(run.unmodelled, run.plant, sc.name, config.period)
+        sens = sensor_rows(upar)
+        X = new_extended(self.n, upar, xflags)
+        if xflags[K.XF_PLANT]:
+            from armlab.sim.plant_step import rk4_block_ext
+
+            self.plant_fn = FunctionAddress(rk4_block_ext, K.PLANT_SIGNATURE)
+        else:
+            self.plant_fn = FunctionAddress(K.no_plant, K.PLANT_SIGNATURE)
         lim = np.asarray(run.torque_limit, dtype=float)
         scale = self._tau_max_arg
         if scale is None:
@@ -298,10 +356,10 @@ class Arms:
             cs0[: state.size] = state
             from armlab.sim.kernels import law_module
 
-            self.law_fn = LawAddress(law_module(ctrl.compiled_law()).law_fn)
+            self.law_fn = FunctionAddress(law_module(ctrl.compiled_law()).law_fn)
         else:
             cpar = np.zeros(0)
-            self.law_fn = LawAddress(K.no_law)
+            self.law_fn = FunctionAddress(K.no_law)
         WS = self.WS
         WS[:] = 0.0
         WS[:, K._PL : K._PL + 9, :] = plant_row(run.plant)[None, :, None]
@@ -324,6 +382,8 @@ class Arms:
         self.dtab = np.ascontiguousarray(cd.dtab[0])
         self.dflags = np.ascontiguousarray(cd.dflags, dtype=np.int64)
         self.sens = sens
+        self.X = X
+        self.xflags = xflags
         self.limits = np.array([config.q_limit, config.qd_limit])
 
     # ---- random draws ---------------------------------------------------------------
@@ -375,23 +435,25 @@ class Arms:
         term = np.empty(n, dtype=np.bool_)
         trunc = np.empty(n, dtype=np.bool_)
         c = self.config
-        args = (self.WS, n, self.seeds, act, np.ascontiguousarray(reset, dtype=np.bool_),
-                bool(do_step), self.ref, self.dtab, self.dflags, self.sens, c.h, c.n_sub,
-                self.n_ctrl,
+        args = (self.WS, self.X, n, self.seeds, act,
+                np.ascontiguousarray(reset, dtype=np.bool_), bool(do_step), self.ref,
+                self.dtab, self.dflags, self.sens, self.xflags, c.h, c.n_sub, self.n_ctrl,
                 self.limits, self.task, self.weights, self.controller is not None,
-                self.law_fn, obs, rew, term, trunc)  # fmt: skip
+                self.law_fn, self.plant_fn, obs, rew, term, trunc)  # fmt: skip
         run_step(args)
         return obs, rew, term, trunc
 
     # ---- reading the state --------------------------------------------------------------
     def info_one(self) -> dict[str, Any]:
-        """Time (s), state, measured state, torque (N m), disturbance (N m) and seed of arm 0."""
+        """Time (s), state, measured state, torque commanded and at the joint (N m),
+        disturbance (N m) and seed of arm 0."""
         W = self.WS[0]
         return {
             "t": float(W[K._E_K, 0] * self.config.period),
             "state": W[K._Q1 : K._Q1 + 4, 0].copy(),
             "measured": W[K._E_QM : K._E_QM + 4, 0].copy(),
             "torque": W[K._TAU1 : K._TAU1 + 2, 0].copy(),
+            "applied_torque": self.applied_torque()[0],
             "disturbance": W[K._DA1 : K._DA1 + 2, 0].copy(),
             "seed": int(self.seeds[0]),
         }
@@ -411,6 +473,24 @@ class Arms:
         """(n, 2): the torque (N m) applied over the last action period."""
         b, c = column(np.arange(self.n))
         return np.stack([self.WS[b, K._TAU1 + r, c] for r in range(2)], axis=1)
+
+    def applied_torque(self) -> np.ndarray:
+        """(n, 2): the torque (N m) at the joint at the start of the last action period,
+        after the command delay, the rate limit and the actuator (the command itself
+        without them; 0 after a reset)."""
+        b, c = column(np.arange(self.n))
+        if self.xflags[K.XF_ON] and (self.xflags[K.XF_PLANT] or self.xflags[K.XF_CD]):
+            return np.stack([self.X[b, K._X_TA + r, c] for r in range(2)], axis=1)
+        return self.torque()
+
+    def actuator_state(self) -> np.ndarray:
+        """(n, 6): actuator state za1, zb1, za2, zb2 and rate-limited command ur1, ur2 of
+        every arm (zeros without an actuator; the units of the model, N m and N m/s, or
+        A and A s for the DC motor; ``docs/model.md`` section 8)."""
+        if not self.xflags[K.XF_ON]:
+            return np.zeros((self.n, 6))
+        b, c = column(np.arange(self.n))
+        return np.stack([self.X[b, K._X_ZA + r, c] for r in range(6)], axis=1)
 
     def disturbance(self) -> np.ndarray:
         """(n, 2): the disturbance torque (N m) at the current instant."""

@@ -45,10 +45,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
 
 from armlab.disturbance.layout import F_TAB
 from armlab.gym.disturbance import disturbance_at
+from armlab.model.unmodelled import N_UF, U_C7, U_CDELAY, U_DYN, U_MDELAY, U_RATE
 from armlab.numerics.fastmath import clip, sincos
 from armlab.numerics.rng import hash_normal_fast
 from armlab.sim.loop import (
@@ -81,6 +82,7 @@ from armlab.sim.loop import (
     N_ROWS_ALL,
 )  # fmt: skip
 from armlab.sim.plant_step import rk4_block
+from armlab.sim.workspace import _UD, _UP, _UR, _ZA, N_ROWS_EXT
 
 # ---- the environment's rows, after the loop's ---------------------------------------
 _E_K = N_ROWS_ALL  # step counter of the episode (a whole number, as float)
@@ -103,12 +105,52 @@ N_ROWS = _E_MT + 4
 S_QUANT, S_QNOISE, S_RNOISE, S_DIFF, S_ALPHA = range(5)
 N_SENS = 5
 
+# ---- the extended rows: actuator, delays, Stribeck (argument ``X``) -------------------
+# A second persistent array ``X`` of shape ``(n_blocks, rows, _RS)`` (arm ``i``: column
+# ``i % BLOCK`` of block ``i // BLOCK``, as ``WS``), only for scenarios with an
+# ``[actuator]``, a ``[delay]`` or Stribeck / regularised-sign friction (else it has no
+# rows and the step never reads it):
+_X_UP = 0  # 2 N_UF rows: the loop's parameters, U_FIELDS row r of joint jt at 2 r + jt
+_X_ZA = _X_UP + 2 * N_UF  # 4 rows: actuator state za1 zb1 za2 zb2
+_X_UR = _X_ZA + 4  # 2 rows: rate-limited command (actuator input, N m)
+_X_UD = _X_UR + 2  # 2 rows: command entering the actuator this period (after the delay)
+_X_TA = _X_UD + 2  # 2 rows: torque at the joint at the start of the period (N m)
+_X_CB = _X_TA + 2  # 2 (n_cd + 1) rows: commands of the last n_cd + 1 samples, slot s at 2 s
+#: Fixed rows of ``X``; then the command ring (2 rows per slot), then the measurement ring
+#: (4 rows per slot: q1 q2 qd1 qd2), slot ``k % (n + 1)`` for sample ``k``.
+N_XROWS = _X_CB
+
+#: Entries of the ``xflags`` argument: any part (``X`` in use), the plant's RK4 step is
+#: the extended one (actuator, rate limit, rotor inertia, Stribeck, regularised sign),
+#: the command delay and the measurement delay (action periods).
+XF_ON, XF_PLANT, XF_CD, XF_MD = range(4)
+
+
+def x_rows(n_cd: int, n_md: int) -> int:
+    """Rows of ``X`` with command delay ``n_cd`` and measurement delay ``n_md`` (periods)."""
+    return N_XROWS + 2 * (n_cd + 1) + 4 * (n_md + 1)
+
+
 #: Tasks: track the scenario's reference, reach a Cartesian target.
 TRACK, REACH = 0, 1
 #: Entries of the ``weights`` argument.
 W_E1, W_E2, W_U, W_D, W_FAIL = range(5)
 #: Observation size of both tasks.
 OBS_SIZE = 12
+
+
+#: The signature of the extended plant step :func:`armlab.sim.plant_step.rk4_block_ext`
+#: (``W``, ``nb``, ``h``), an argument of the step as a first-class function: the step's
+#: compilation then does not compile it (65 s on this machine, shared with the loop's
+#: extended variant through numba's disk cache); environments without an actuator, a
+#: rate limit, rotor inertia, Stribeck friction or a regularised sign never compile it.
+PLANT_SIGNATURE = types.void(types.float64[:, ::1], types.intp, types.float64)
+
+
+@njit(PLANT_SIGNATURE, cache=True, error_model="numpy")
+def no_plant(W, nb, h):
+    """The extended plant step of the environments that do not use it: never called."""
+    return
 
 
 @njit(LAW_SIGNATURE, cache=True, error_model="numpy")
@@ -192,10 +234,104 @@ def measure_arms(P, i0, nb, seeds, sens, noisy, Tc, every, only):
                 P[_E_MT + r, j] = L[17 + r, j]
 
 
+@njit(cache=True, inline="always")
+def _back(slot, d, n):
+    """The ring-buffer slot ``d`` samples before ``slot`` in a buffer of ``n + 1`` (the
+    loop's ``back``)."""
+    rs = slot - d
+    return rs + (n + 1) if rs < 0 else rs
+
+
+@njit(cache=True, error_model="numpy")
+def command_arms(P, X, nb, n_cd):
+    """The command delay and the torque at the joint, after the period's command is in
+    ``_TAU*`` of block ``P``: the command into its ring slot of ``X`` (sample ``k``,
+    the arm's step counter), the command of sample ``k - d`` into ``_X_UD`` (0 before
+    ``k = d``) and the torque at the joint at sample ``k`` into ``_X_TA`` (``c7 za`` for
+    a dynamic actuator, else the rate-limited command, else ``_X_UD``), as the loop's
+    ``control`` and its recording.  Compiled on its own, as :func:`measure_arms`."""
+    nb = min(max(nb, 0), BLOCK)
+    for j in range(nb):
+        k = int(P[_E_K, j])
+        slot = k % (n_cd + 1)
+        for jt in range(2):
+            u = P[_TAU1 + jt, j]
+            X[_X_CB + 2 * slot + jt, j] = u
+            d = int(X[_X_UP + 2 * U_CDELAY + jt, j])
+            rs = _back(slot, d, n_cd)
+            ud = X[_X_CB + 2 * rs + jt, j] if k >= d else 0.0
+            X[_X_UD + jt, j] = ud if n_cd > 0 else u
+            dyn = X[_X_UP + 2 * U_DYN + jt, j]
+            inf_rate = X[_X_UP + 2 * U_RATE + jt, j] == math.inf
+            ua = X[_X_UD + jt, j] if inf_rate else X[_X_UR + jt, j]
+            za = X[_X_ZA + 2 * jt, j]
+            X[_X_TA + jt, j] = X[_X_UP + 2 * U_C7 + jt, j] * za if dyn != 0.0 else ua
+
+
+@njit(cache=True, error_model="numpy")
+def delay_measurement_arms(P, X, i0, nb, n_cd, n_md, every, only):
+    """The measurement delay of the arms measured at this instant (``every`` or
+    ``only[i0 + j]``, as :func:`measure_arms`): the sensor's output in ``_E_QM`` into the
+    ring slot of sample ``k``, and the one of sample ``k - d`` (that of sample 0 before
+    ``k = d``) back into ``_E_QM``, with the sines and cosines of its angles in ``_E_MT``
+    (the true state's where it is the true angle): the loop's ``delay_measurement`` and
+    ``measured_in``."""
+    nb = min(max(nb, 0), BLOCK)
+    mb = _X_CB + 2 * (n_cd + 1)
+    for j in range(nb):
+        if not (every or only[i0 + j]):
+            continue
+        k = int(P[_E_K, j])
+        slot = k % (n_md + 1)
+        for r in range(4):
+            X[mb + 4 * slot + r, j] = P[_E_QM + r, j]
+        for jt in range(2):
+            d = int(X[_X_UP + 2 * U_MDELAY + jt, j])
+            rs = _back(slot, d, n_md) if k >= d else 0
+            m = X[mb + 4 * rs + jt, j]
+            P[_E_QM + jt, j] = m
+            P[_E_QM + 2 + jt, j] = X[mb + 4 * rs + 2 + jt, j]
+            ms, mc = sincos(m)
+            x = P[_Q1 + jt, j]
+            P[_E_MT + 2 * jt, j] = ms if m != x else P[_S1 + 2 * jt, j]
+            P[_E_MT + 2 * jt + 1, j] = mc if m != x else P[_C1 + 2 * jt, j]
+
+
+@njit(cache=True, error_model="numpy")
+def ext_rows(W, X, i0, nb, mode, mask):
+    """Move the extended rows between the persistent ``X`` of a block and the physics'
+    local workspace ``W`` (:data:`armlab.sim.workspace.N_ROWS_EXT` rows), for arm
+    column ``j`` with ``mask[i0 + j]``: ``mode`` 0: parameters, actuator state and
+    delayed command into ``W`` (every arm); 1: the actuator state back into ``X`` (the
+    arms that did not diverge: a diverged arm keeps its state of the period's start, as
+    its joints do); 2: the actuator at rest (a new episode: no torque, no current, no
+    command)."""
+    nb = min(max(nb, 0), BLOCK)
+    for j in range(nb):
+        if mode == 0:
+            for r in range(2 * N_UF):
+                W[_UP + r, j] = X[_X_UP + r, j]
+            for r in range(4):
+                W[_ZA + r, j] = X[_X_ZA + r, j]
+            for r in range(2):
+                W[_UR + r, j] = X[_X_UR + r, j]
+                W[_UD + r, j] = X[_X_UD + r, j]
+        elif not mask[i0 + j]:
+            continue
+        elif mode == 1:
+            for r in range(4):
+                X[_X_ZA + r, j] = W[_ZA + r, j]
+            for r in range(2):
+                X[_X_UR + r, j] = W[_UR + r, j]
+        else:
+            for r in range(_X_ZA, N_XROWS):
+                X[r, j] = 0.0
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _step_block(
-    b, WS, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, h, n_sub, n_ctrl, limits,
-    task, weights, residual, law_fn, obs, rew, term, trunc,
+    b, WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags, h, n_sub,
+    n_ctrl, limits, task, weights, residual, law_fn, plant_fn, obs, rew, term, trunc,
 ):  # fmt: skip
     # ``P`` is the block's persistent workspace; the physics runs in ``W``, a local array
     # of constant shape holding the rows it needs (as the loop's block workspace: with
@@ -212,13 +348,21 @@ def _step_block(
     n_tab = dtab.shape[0]
     q_lim = limits[0]
     qd_lim = limits[1]
-    W = np.empty((N_ROWS_ALL, _RS))
+    W = np.empty((N_ROWS_EXT, _RS))
     noisy = False  # noise on any signal
     sensing = False  # the measurement may differ from the true state
     for jt in range(2):
         sd = sens[S_QNOISE, jt] + sens[S_RNOISE, jt]
         noisy = noisy or sd != 0.0
         sensing = sensing or sd != 0.0 or sens[S_QUANT, jt] != 0.0 or sens[S_DIFF, jt] != 0.0
+    # the extended parts (rows of X, module docstring)
+    ext = xflags[XF_ON] != 0
+    plant_ext = xflags[XF_PLANT] != 0
+    n_cd = xflags[XF_CD]
+    n_md = xflags[XF_MD]
+    delayed = ext and (plant_ext or n_cd > 0)  # the plant's torque is X's _X_UD
+    sensing = sensing or n_md > 0
+    XB = X[b]
 
     def advance(j, m):
         """The disturbance (N m) of arm column ``j`` at half-step ``m`` into ``_DN*``, the
@@ -330,6 +474,8 @@ def _step_block(
             u2 = clip(u2 + P[_E_SCALE + 1, j] * a2, -P[_TMAX + 1, j], P[_TMAX + 1, j])
             P[_TAU1, j] = u1
             P[_TAU2, j] = u2
+        if delayed:  # the command delay; what enters the actuator (or the plain plant)
+            command_arms(P, XB, nb, n_cd)
         # ---- 2. the plant over the period, in W (the disturbance at t is in _DA*) ----
         friction = False
         for j in range(nb):
@@ -337,8 +483,8 @@ def _step_block(
                 W[_PL + r, j] = P[_PL + r, j]
             for r in range(8):  # q1 q2 qd1 qd2 and the sines and cosines
                 W[_Q1 + r, j] = P[_Q1 + r, j]
-            W[_TAU1, j] = P[_TAU1, j]
-            W[_TAU2, j] = P[_TAU2, j]
+            W[_TAU1, j] = XB[_X_UD, j] if delayed else P[_TAU1, j]
+            W[_TAU2, j] = XB[_X_UD + 1, j] if delayed else P[_TAU2, j]
             for r in range(6):  # the disturbance at t, t + h/2, t + h
                 W[_DA1 + r, j] = P[_DA1 + r, j]
             if varying:
@@ -346,13 +492,18 @@ def _step_block(
                     W[_DPAR + r, j] = P[_DPAR + r, j]
             for r in range(5, 9):
                 friction = friction or W[_PL + r, j] != 0.0
+        if plant_ext:
+            ext_rows(W, XB, i0, nb, 0, reset)
         for sub in range(n_sub):
             if varying:
                 for j in range(nb):
                     m = 2 * (int(P[_E_K, j]) * n_sub + sub)
                     for mm in range(m + 1, m + 3):  # t + h/2, t + h (one copy of the code)
                         advance(j, mm)
-            rk4_block(W, nb, h, friction)  # the loop's own plain RK4 step
+            if plant_ext:  # the loop's own RK4 steps: with the actuator state, or plain
+                plant_fn(W, nb, h)
+            else:
+                rk4_block(W, nb, h, friction)
             if varying:
                 for j in range(nb):
                     W[_DA1, j] = W[_DN1, j]
@@ -378,6 +529,8 @@ def _step_block(
             k = int(P[_E_K, j]) + 1
             P[_E_K, j] = k
             load_reference(j, k)
+        if plant_ext:
+            ext_rows(W, XB, 0, nb, 1, ok)
     # ---- new episodes ----
     for j in range(nb):
         if not reset[i0 + j]:
@@ -410,14 +563,18 @@ def _step_block(
         P[_E_VF + 1, j] = P[_E_X0 + 3, j]
         P[_E_QP, j] = 0.0
         P[_E_QP + 1, j] = 0.0
-    # ---- observation and reward of every arm ----
+    if ext:
+        ext_rows(W, XB, i0, nb, 2, reset)
     # ---- the sensor at the new instant of the arms stepped or reset (once per instant) ----
     if sensing:
         measure_arms(P, i0, nb, seeds, sens, noisy, Tc, do_step, reset)
+        if n_md > 0:  # what the law and the policy get: the measurement of d periods ago
+            delay_measurement_arms(P, XB, i0, nb, n_cd, n_md, do_step, reset)
     else:
         for j in range(nb):
             for r in range(4):
                 P[_E_QM + r, j] = P[_Q1 + r, j]
+    # ---- observation and reward of every arm ----
     for j in range(nb):
         i = i0 + j
         stepped = do_step and not reset[i]
@@ -434,8 +591,8 @@ def _step_block(
 
 @njit(cache=True, parallel=True, nogil=True, error_model="numpy")
 def step_arms(
-    WS, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, h, n_sub, n_ctrl, limits,
-    task, weights, residual, law_fn, obs, rew, term, trunc,
+    WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags, h, n_sub, n_ctrl,
+    limits, task, weights, residual, law_fn, plant_fn, obs, rew, term, trunc,
 ):  # fmt: skip
     """Advance (``do_step``) and/or reset (``reset[i]``) the first ``n`` arms of ``WS``.
 
@@ -443,6 +600,9 @@ def step_arms(
     ----------
     WS : (n_blocks, N_ROWS, _RS) float64
         Persistent workspace (module docstring).
+    X : (n_blocks, rows, _RS) float64
+        Persistent extended rows (actuator, delays, Stribeck; :func:`x_rows` rows, rows
+        ``_X_*``); no rows and never read when ``xflags[XF_ON]`` is 0.
     n : int
         Number of arms.
     seeds : (n,) uint64
@@ -462,6 +622,9 @@ def step_arms(
         Disturbance kinds in use (:mod:`armlab.disturbance.layout`).
     sens : (N_SENS, 2) float64
         The sensor, rows ``S_*`` (module docstring); all 0: the true state is observed.
+    xflags : (4,) int64
+        ``XF_ON`` (``X`` in use), ``XF_PLANT`` (the extended RK4 step), ``XF_CD``,
+        ``XF_MD`` (command and measurement delay, action periods).
     h : float
         RK4 step (s); the action period is ``n_sub h``.
     n_sub, n_ctrl : int
@@ -475,25 +638,29 @@ def step_arms(
         ``W_D`` (1/m^2), ``W_FAIL`` (per action left in the episode).
     residual : bool
         Add the law's torque (``law_fn``, in the loop's form) to the action's.
+    law_fn, plant_fn : first-class functions of ``LAW_SIGNATURE``, :data:`PLANT_SIGNATURE`
+        The law (:func:`no_law` outside residual mode) and the extended plant step
+        (:func:`armlab.sim.plant_step.rk4_block_ext`, or :func:`no_plant` where
+        ``xflags[XF_PLANT]`` is 0).
     obs : (n, OBS_SIZE) float32, rew : (n,) float64, term, trunc : (n,) bool
         Outputs, written for every arm (an arm neither reset nor stepped gets its current
         observation and reward 0).
     """
     n_blocks = (n + BLOCK - 1) // BLOCK
     for b in prange(n_blocks):
-        _step_block(b, WS, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, h, n_sub,
-                    n_ctrl, limits, task, weights, residual, law_fn, obs, rew, term,
-                    trunc)  # fmt: skip
+        _step_block(b, WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags,
+                    h, n_sub, n_ctrl, limits, task, weights, residual, law_fn, plant_fn,
+                    obs, rew, term, trunc)  # fmt: skip
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def step_arms_serial(
-    WS, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, h, n_sub, n_ctrl, limits,
-    task, weights, residual, law_fn, obs, rew, term, trunc,
+    WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags, h, n_sub, n_ctrl,
+    limits, task, weights, residual, law_fn, plant_fn, obs, rew, term, trunc,
 ):  # fmt: skip
     """:func:`step_arms` in the calling thread: for one block a parallel region only adds
     the wake-up of the worker threads."""
     for b in range((n + BLOCK - 1) // BLOCK):
-        _step_block(b, WS, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, h, n_sub,
-                    n_ctrl, limits, task, weights, residual, law_fn, obs, rew, term,
-                    trunc)  # fmt: skip
+        _step_block(b, WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags,
+                    h, n_sub, n_ctrl, limits, task, weights, residual, law_fn, plant_fn,
+                    obs, rew, term, trunc)  # fmt: skip
