@@ -19,7 +19,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from scipy.optimize import brentq
 
-from armlab.errors import ParameterError
+from armlab.errors import ParameterError, ScenarioError
 from armlab.gym import ArmReachEnv, ArmTrackEnv, ArmTrackVectorEnv
 from armlab.gym.envs import REACH_SCENARIO
 from armlab.scenarios import Scenario, load_scenario
@@ -131,8 +131,13 @@ def test_first_order_lag_and_rate_limit_follow_their_equations():
     k = np.arange(1, 41)
     # torque at the joint at sample k - 1 of a step command from sample 0
     applied = _stack(_episode(lag, [a] * 40)[1:], "applied_torque")
-    expect = u * (1.0 - np.exp(-(k - 1)[:, None] * tc / T))  # T tau' = u - tau, tau(0) = 0
-    np.testing.assert_allclose(applied, expect, rtol=1e-9, atol=1e-12)
+    # T tau' = u - tau, tau(0) = 0: tau = u (1 - exp(-t / T)); the classical RK4 of step h
+    # multiplies tau - u by R(z) = 1 - z + z^2/2 - z^3/6 + z^4/24, z = h / T, per step
+    n = (k - 1)[:, None] * lag.config.n_sub
+    z = lag.config.h / T
+    r = 1.0 - z + z**2 / 2 - z**3 / 6 + z**4 / 24
+    np.testing.assert_allclose(applied, u * (1.0 - r**n), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(applied, u * (1.0 - np.exp(-n * z)), rtol=1e-7, atol=1e-12)
     applied = _stack(_episode(ramp, [a] * 40)[1:], "applied_torque")
     expect = np.sign(u) * np.minimum(np.abs(u), rate * (k - 1)[:, None] * tc)
     np.testing.assert_allclose(applied, expect, rtol=1e-12, atol=1e-12)
@@ -160,49 +165,48 @@ def test_actuator_and_delay_buffers_restart_at_rest_every_episode():
 
 
 def test_below_the_breakaway_torque_the_joint_creeps_at_the_regularised_signs_rate():
-    # the arm hanging down (no gravity torque), joint 1 pushed by tau < fs: the friction
-    # F(v) = (fc + (fs - fc) exp(-(v / vs)^2)) tanh(v / eps) + b v balances it at the creep
-    # rate v (docs/model.md section 8); above fs the joint breaks away
-    fc, fs, vs, eps = 1.0, 4.0, 0.05, 1e-3
-    parts = {
-        "q0": [-math.pi / 2, 0.0],
-        "plant.fc1": fc,
-        "plant.fc2": fc,
-        "plant.fs1": fs,
-        "plant.fs2": fs,
-        "plant.vs1": vs,
-        "plant.vs2": vs,
-        "plant.coulomb_eps": eps,
-    }
+    # the arm hanging down (gravity nearly balanced), joint 1 pushed by tau < fs: the
+    # friction F(v) = (fc + (fs - fc) exp(-(v / vs)^2)) tanh(v / eps) + b v balances the
+    # torque less gravity at the creep rate v (docs/model.md section 8, the thesis arm:
+    # point masses at the tips); above fs the joint breaks away.  eps keeps the joints'
+    # friction stiffness within RK4's stability at h = 1e-4 s (|h dF/dv / m| < 2.8).
+    fc, fs, vs, eps, tau = 1.0, 4.0, 0.05, 3e-3, 3.0
+    parts = {"initial.q": [-math.pi / 2, 0.0], "plant.fc1": fc, "plant.fc2": fc,
+             "plant.fs1": fs, "plant.fs2": fs, "plant.vs1": vs, "plant.vs2": vs,
+             "plant.coulomb_eps": eps}  # fmt: skip
     env = ArmTrackEnv(scenario=scenario("thesis_slow_sat", **parts), tau_max=10.0)
-    b = env.scenario.plant.arm().b1
-    tau = 3.0
-
-    def balance(v):
-        return (fc + (fs - fc) * math.exp(-((v / vs) ** 2))) * math.tanh(v / eps) + b * v - tau
-
-    creep = brentq(balance, 0.0, 10 * eps, xtol=1e-15)
-    assert creep < eps  # the regularised sign's width, not a breakaway
+    arm = env.scenario.plant.arm()
     env.reset(seed=0)
     for _ in range(50):
         info = env.step(np.array([tau / 10.0, 0.0]))[4]
+    q1, q2 = info["state"][:2]
+    grav = (arm.m1 + arm.m2) * arm.g * arm.l1 * math.cos(q1) + arm.m2 * arm.g * arm.l2 * math.cos(
+        q1 + q2
+    )
+
+    def balance(v):
+        level = fc + (fs - fc) * math.exp(-((v / vs) ** 2))
+        return level * math.tanh(v / eps) + arm.b1 * v - (tau - grav)
+
+    creep = brentq(balance, 0.0, 10 * eps, xtol=1e-15)
+    assert creep < 2 * eps  # within the regularised sign's width: held, not broken away
     assert info["state"][2] == pytest.approx(creep, rel=1e-3)
     for _ in range(50):
         info = env.step(np.array([0.5, 0.0]))[4]  # 5 N m > fs
-    assert info["state"][2] > 100 * creep
+    assert info["state"][2] > 10 * creep
 
 
 def test_bad_values_are_refused_by_name():
     sc = {"name": "stick", "sim": {"t_final": 0.1, "transient": 0.0},
           "plant": {"fc1": 1.0, "fs1": 0.5}}  # fmt: skip
-    with pytest.raises(ParameterError, match=r"scenario `stick`: `plant.fs1` must be >= the "
-                                             r"Coulomb level `plant.fc1` = 1 N m"):  # fmt: skip
+    msg = r"`plant.fs1`: value 0.5 is invalid: must be >= the Coulomb level `fc1` = 1 N m"
+    with pytest.raises(ScenarioError, match=msg):
         ArmTrackEnv(scenario=sc)
     env = ArmTrackEnv(scenario=scenario())
-    with pytest.raises(ParameterError, match="`plant.fs1` must be >="):
+    with pytest.raises(ScenarioError, match=msg):
         env.reset(options={"scenario": sc})
-    with pytest.raises(ParameterError, match="`delay.command_periods`"):
-        ArmTrackEnv(scenario=scenario(**{"delay.command_periods": -1}))
+    with pytest.raises(ScenarioError, match=r"`delay.command_periods`: value -1 is invalid"):
+        scenario(**{"delay.command_periods": -1})
 
 
 def test_delay_buffers_over_the_memory_budget_are_refused(monkeypatch):

@@ -35,7 +35,6 @@ from armlab.model.unmodelled import (
     U_RATE,
     U_RNOISE,
     Unmodelled,
-    check_friction,
     loop_rows,
 )
 from armlab.scenarios import Scenario, load_scenario
@@ -187,7 +186,7 @@ def sensor_rows(upar: np.ndarray) -> np.ndarray:
     return sens
 
 
-def unmodelled_rows(unmodelled: Unmodelled, plant: Any, name: str, period: float) -> tuple:
+def unmodelled_rows(unmodelled: Unmodelled, plant: Any, period: float) -> tuple:
     """The loop's rows ``upar`` (2 N_UF,) of a run's unmodelled dynamics and the kernel's
     ``xflags`` (:data:`armlab.gym.kernel.XF_ON` ...).
 
@@ -195,14 +194,10 @@ def unmodelled_rows(unmodelled: Unmodelled, plant: Any, name: str, period: float
     action period ``period`` (s) and, where Stribeck friction is off, the static level set
     to the plant's Coulomb level (``inv_vs`` 1), as :func:`armlab.sim.simulate_batch` sets
     it: the loop's own values, so that a residual environment with zero action repeats
-    the loop bit for bit.  Raises :class:`ParameterError` (naming scenario ``name`` and the
-    key) for a Stribeck level below the Coulomb level.
+    the loop bit for bit.  (A Stribeck level below the Coulomb level never gets here: the
+    scenario's schema refuses it, naming ``plant.fs1`` / ``plant.fs2``.)
     """
     fc = (plant.fc1, plant.fc2)
-    try:
-        check_friction(unmodelled.friction, fc)
-    except ParameterError as exc:
-        raise ParameterError(f"scenario `{name}`: {exc}") from None
     upar = loop_rows([unmodelled], period)[:, 0]
     for jt in range(2):
         if unmodelled.friction.fs[jt] == 0:
@@ -328,7 +323,7 @@ class Arms:
         if not np.all(np.isfinite(ref)):
             raise ParameterError(f"scenario `{sc.name}`: the reference is not finite")
         cd = compile_disturbances([run.disturbance], h=config.h, n_steps=n_ctrl * config.n_sub)
-        upar, xflags = unmodelled_rows(run.unmodelled, run.plant, sc.name, config.period)
+        upar, xflags = unmodelled_rows(run.unmodelled, run.plant, config.period)
         sens = sensor_rows(upar)
         X = new_extended(self.n, upar, xflags)
         if xflags[K.XF_PLANT]:
