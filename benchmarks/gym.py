@@ -15,11 +15,15 @@ on this machine, for N = 1, 64, 1024, 16384 arms of ``armlab/ArmTrack-v0``
 * the residual mode (``residual="smc"``: the thesis SMC plus the action) at the largest N;
 * the scenario with a ``[sensor]`` (:data:`SENSOR`: encoder, noise on angle and rate,
   difference velocity) against without, at the largest N, timed alternately in this run;
+* the scenario with everything of :data:`UNMODELLED` on (second-order actuator behind a
+  rate limit, command delay 2, measurement delay 1, Stribeck friction with a regularised
+  sign, and the sensor) against the plain scenario, at the largest N, timed alternately;
 * armlab's own loop (``simulate_batch``) on the same work, the bound for a step that must
   return to Python every action;
 * Gymnasium's ``Reacher-v5`` (MuJoCo) if MuJoCo is installed, else a line saying so.
 
     python benchmarks/gym.py [--sizes 1 64 1024 16384] [--seconds 1.0] [--physics-steps 10]
+                             [--only-unmodelled]
 """
 
 from __future__ import annotations
@@ -74,6 +78,28 @@ def sensor_rates(n: int, seconds: float, physics_steps: int, rounds: int = 3) ->
         plain = max(plain, armlab_vector(n, seconds, physics_steps)[0])
         sensed = max(sensed, armlab_vector(n, seconds, physics_steps, scenario=noisy)[0])
     return plain, sensed
+
+
+#: Every part of the unmodelled dynamics at once (docs/gym.md, "Actuator, delays,
+#: Stribeck friction"), with the sensor of :data:`SENSOR`.
+UNMODELLED = {
+    **SENSOR, "actuator.model": "second_order", "actuator.rate_limit": 3000.0,
+    "delay.command_periods": 2, "delay.measurement_periods": 1, "plant.fc1": 0.2,
+    "plant.fc2": 0.1, "plant.fs1": 0.5, "plant.fs2": 0.3, "plant.coulomb_eps": 0.01,
+}  # fmt: skip
+
+
+def unmodelled_rates(n: int, seconds: float, physics_steps: int, rounds: int = 3) -> tuple:
+    """Best env steps/s of the plain scenario and with :data:`UNMODELLED` over ``rounds``
+    alternate timings."""
+    from armlab.scenarios import load_scenario
+
+    full = load_scenario(SCENARIO).with_overrides(UNMODELLED)
+    plain, ext = 0.0, 0.0
+    for _ in range(rounds):
+        plain = max(plain, armlab_vector(n, seconds, physics_steps)[0])
+        ext = max(ext, armlab_vector(n, seconds, physics_steps, scenario=full)[0])
+    return plain, ext
 
 
 def sync_vector(n: int, seconds: float, physics_steps: int) -> tuple[float, int]:
@@ -154,8 +180,19 @@ def main(argv: list[str] | None = None) -> None:
                    help="largest N for SyncVectorEnv (building N Python environments takes "
                         "about 15 ms each); above it the ratio is against its rate at the "
                         "largest N timed (a Python loop over arms: flat in N)")  # fmt: skip
+    p.add_argument(
+        "--only-unmodelled",
+        action="store_true",
+        help="only the line of everything on against plain, at the largest N",
+    )
     args = p.parse_args(argv)
     ps = args.physics_steps
+    if args.only_unmodelled:
+        n = max(args.sizes)
+        r_plain, r_ext = unmodelled_rates(n, args.seconds, ps)
+        print(f"N={n}: everything on {r_ext:,.0f} env steps/s, plain {r_plain:,.0f} /s, "
+              f"ratio {r_ext / r_plain:.2f}")  # fmt: skip
+        return
     print(f"armlab/ArmTrack-v0, scenario {SCENARIO}, {ps} RK4 steps per action, "
           f"numba threads: {numba.get_num_threads()}")  # fmt: skip
     t0 = time.perf_counter()
@@ -188,6 +225,11 @@ def main(argv: list[str] | None = None) -> None:
     print(f"sensor (encoder 4096, noise on angle and rate, difference velocity), N={n}: "
           f"{r_sens:,.0f} env steps/s against {r_plain:,.0f} /s without (best of 3 "
           f"alternate timings each), ratio {r_sens / r_plain:.2f}")  # fmt: skip
+    r_plain, r_ext = unmodelled_rates(n, args.seconds, ps)
+    print(f"everything on (second-order actuator, rate limit, delays 2 and 1, Stribeck, "
+          f"regularised sign, sensor), N={n}: {r_ext:,.0f} env steps/s against "
+          f"{r_plain:,.0f} /s plain (best of 3 alternate timings each), ratio "
+          f"{r_ext / r_plain:.2f}")  # fmt: skip
     r_loop = batch_loop(n, ps)
     print(f"baseline, armlab's loop on the same work (simulate_batch, N={n}, smc each "
           f"{ps} RK4 steps, whole run in one call): {r_loop / ps:,.0f} 'env steps'/s "

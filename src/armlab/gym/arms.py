@@ -48,24 +48,21 @@ REACH_Q2_MAX = 0.9 * math.pi
 
 
 # ---- calling the compiled step ----------------------------------------------------
-class FunctionAddress(WrapperAddressProtocol):
-    """A compiled function (a law of ``LAW_SIGNATURE``, the extended plant step of
-    :data:`armlab.gym.kernel.PLANT_SIGNATURE`) as a first-class function whose address is
+class LawAddress(WrapperAddressProtocol):
+    """A compiled law (``LAW_SIGNATURE``) as a first-class function whose address is
     looked up once: passing the numba dispatcher itself makes numba look it up on
-    every call (two LLVM symbol look-ups, a large part of a one-arm step).  Compiles it,
-    or loads it from numba's disk cache, for ``signature`` if needed."""
+    every call (two LLVM symbol look-ups, a large part of a one-arm step)."""
 
-    def __init__(self, dispatcher, signature=K.LAW_SIGNATURE) -> None:
-        cres = dispatcher.get_compile_result(signature)
+    def __init__(self, dispatcher) -> None:
+        cres = dispatcher.get_compile_result(K.LAW_SIGNATURE)
         self._dispatcher = dispatcher  # keeps the machine code alive
-        self._signature = signature
         self._addr = cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name)
 
     def __wrapper_address__(self) -> int:
         return self._addr
 
     def signature(self):
-        return self._signature
+        return K.LAW_SIGNATURE
 
 
 _entry: dict[str, Any] = {}
@@ -80,11 +77,10 @@ def run_step(args: tuple) -> None:
     arms) with ``args``.
 
     The first call of each compiles it, or loads it from numba's disk cache, for these
-    argument types, the law a first-class function of ``LAW_SIGNATURE`` and the extended
-    plant step one of :data:`~armlab.gym.kernel.PLANT_SIGNATURE` (one machine
+    argument types, the law a first-class function of ``LAW_SIGNATURE`` (one machine
     code for every law, like the loop shared by all laws in :mod:`armlab.sim.kernels`).  Later
     calls go to the compiled entry points directly: the dispatcher's type resolution of
-    24 arguments (two first-class functions among them) costs more than a one-arm step.
+    23 arguments (a first-class function among them) costs more than a one-arm step.
     The callers (:class:`armlab.gym.arms.Arms`) always pass the same types.
     """
     name = "parallel" if args[2] >= PARALLEL_MIN_ARMS else "serial"
@@ -326,12 +322,6 @@ class Arms:
         upar, xflags = unmodelled_rows(run.unmodelled, run.plant, config.period)
         sens = sensor_rows(upar)
         X = new_extended(self.n, upar, xflags)
-        if xflags[K.XF_PLANT]:
-            from armlab.sim.plant_step import rk4_block_ext
-
-            self.plant_fn = FunctionAddress(rk4_block_ext, K.PLANT_SIGNATURE)
-        else:
-            self.plant_fn = FunctionAddress(K.no_plant, K.PLANT_SIGNATURE)
         lim = np.asarray(run.torque_limit, dtype=float)
         scale = self._tau_max_arg
         if scale is None:
@@ -351,10 +341,10 @@ class Arms:
             cs0[: state.size] = state
             from armlab.sim.kernels import law_module
 
-            self.law_fn = FunctionAddress(law_module(ctrl.compiled_law()).law_fn)
+            self.law_fn = LawAddress(law_module(ctrl.compiled_law()).law_fn)
         else:
             cpar = np.zeros(0)
-            self.law_fn = FunctionAddress(K.no_law)
+            self.law_fn = LawAddress(K.no_law)
         WS = self.WS
         WS[:] = 0.0
         WS[:, K._PL : K._PL + 9, :] = plant_row(run.plant)[None, :, None]
@@ -434,7 +424,7 @@ class Arms:
                 np.ascontiguousarray(reset, dtype=np.bool_), bool(do_step), self.ref,
                 self.dtab, self.dflags, self.sens, self.xflags, c.h, c.n_sub, self.n_ctrl,
                 self.limits, self.task, self.weights, self.controller is not None,
-                self.law_fn, self.plant_fn, obs, rew, term, trunc)  # fmt: skip
+                self.law_fn, obs, rew, term, trunc)  # fmt: skip
         run_step(args)
         return obs, rew, term, trunc
 

@@ -45,7 +45,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange, types
+from numba import njit, prange
 
 from armlab.disturbance.layout import F_TAB
 from armlab.gym.disturbance import disturbance_at
@@ -81,7 +81,7 @@ from armlab.sim.loop import (
     LAW_SIGNATURE,
     N_ROWS_ALL,
 )  # fmt: skip
-from armlab.sim.plant_step import rk4_block
+from armlab.sim.plant_step import rk4_block, rk4_block_ext
 from armlab.sim.workspace import _UD, _UP, _UR, _ZA, N_ROWS_EXT
 
 # ---- the environment's rows, after the loop's ---------------------------------------
@@ -137,20 +137,6 @@ TRACK, REACH = 0, 1
 W_E1, W_E2, W_U, W_D, W_FAIL = range(5)
 #: Observation size of both tasks.
 OBS_SIZE = 12
-
-
-#: The signature of the extended plant step :func:`armlab.sim.plant_step.rk4_block_ext`
-#: (``W``, ``nb``, ``h``), an argument of the step as a first-class function: the step's
-#: compilation then does not compile it (65 s on this machine, shared with the loop's
-#: extended variant through numba's disk cache); environments without an actuator, a
-#: rate limit, rotor inertia, Stribeck friction or a regularised sign never compile it.
-PLANT_SIGNATURE = types.void(types.float64[:, ::1], types.intp, types.float64)
-
-
-@njit(PLANT_SIGNATURE, cache=True, error_model="numpy")
-def no_plant(W, nb, h):
-    """The extended plant step of the environments that do not use it: never called."""
-    return
 
 
 @njit(LAW_SIGNATURE, cache=True, error_model="numpy")
@@ -331,7 +317,7 @@ def ext_rows(W, X, i0, nb, mode, mask):
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _step_block(
     b, WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags, h, n_sub,
-    n_ctrl, limits, task, weights, residual, law_fn, plant_fn, obs, rew, term, trunc,
+    n_ctrl, limits, task, weights, residual, law_fn, obs, rew, term, trunc,
 ):  # fmt: skip
     # ``P`` is the block's persistent workspace; the physics runs in ``W``, a local array
     # of constant shape holding the rows it needs (as the loop's block workspace: with
@@ -348,7 +334,8 @@ def _step_block(
     n_tab = dtab.shape[0]
     q_lim = limits[0]
     qd_lim = limits[1]
-    W = np.empty((N_ROWS_EXT, _RS))
+    # with the extended rows only where the extended plant step runs (90 kB, not 140 kB)
+    W = np.empty((N_ROWS_EXT if xflags[XF_PLANT] != 0 else N_ROWS_ALL, _RS))
     noisy = False  # noise on any signal
     sensing = False  # the measurement may differ from the true state
     for jt in range(2):
@@ -501,7 +488,7 @@ def _step_block(
                     for mm in range(m + 1, m + 3):  # t + h/2, t + h (one copy of the code)
                         advance(j, mm)
             if plant_ext:  # the loop's own RK4 steps: with the actuator state, or plain
-                plant_fn(W, nb, h)
+                rk4_block_ext(W, nb, h)
             else:
                 rk4_block(W, nb, h, friction)
             if varying:
@@ -592,7 +579,7 @@ def _step_block(
 @njit(cache=True, parallel=True, nogil=True, error_model="numpy")
 def step_arms(
     WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags, h, n_sub, n_ctrl,
-    limits, task, weights, residual, law_fn, plant_fn, obs, rew, term, trunc,
+    limits, task, weights, residual, law_fn, obs, rew, term, trunc,
 ):  # fmt: skip
     """Advance (``do_step``) and/or reset (``reset[i]``) the first ``n`` arms of ``WS``.
 
@@ -638,10 +625,6 @@ def step_arms(
         ``W_D`` (1/m^2), ``W_FAIL`` (per action left in the episode).
     residual : bool
         Add the law's torque (``law_fn``, in the loop's form) to the action's.
-    law_fn, plant_fn : first-class functions of ``LAW_SIGNATURE``, :data:`PLANT_SIGNATURE`
-        The law (:func:`no_law` outside residual mode) and the extended plant step
-        (:func:`armlab.sim.plant_step.rk4_block_ext`, or :func:`no_plant` where
-        ``xflags[XF_PLANT]`` is 0).
     obs : (n, OBS_SIZE) float32, rew : (n,) float64, term, trunc : (n,) bool
         Outputs, written for every arm (an arm neither reset nor stepped gets its current
         observation and reward 0).
@@ -649,18 +632,18 @@ def step_arms(
     n_blocks = (n + BLOCK - 1) // BLOCK
     for b in prange(n_blocks):
         _step_block(b, WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags,
-                    h, n_sub, n_ctrl, limits, task, weights, residual, law_fn, plant_fn,
+                    h, n_sub, n_ctrl, limits, task, weights, residual, law_fn,
                     obs, rew, term, trunc)  # fmt: skip
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def step_arms_serial(
     WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags, h, n_sub, n_ctrl,
-    limits, task, weights, residual, law_fn, plant_fn, obs, rew, term, trunc,
+    limits, task, weights, residual, law_fn, obs, rew, term, trunc,
 ):  # fmt: skip
     """:func:`step_arms` in the calling thread: for one block a parallel region only adds
     the wake-up of the worker threads."""
     for b in range((n + BLOCK - 1) // BLOCK):
         _step_block(b, WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags,
-                    h, n_sub, n_ctrl, limits, task, weights, residual, law_fn, plant_fn,
+                    h, n_sub, n_ctrl, limits, task, weights, residual, law_fn,
                     obs, rew, term, trunc)  # fmt: skip
