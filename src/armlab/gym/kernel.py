@@ -34,6 +34,19 @@ same arithmetic in the same order as the loop's, so that a residual environment 
 action and a sensor repeats :func:`armlab.sim.simulate` bit for bit too.  With every
 sensor entry 0 the measurement is the true state.
 
+The actuator, the delays and Stribeck friction (argument ``X``, rows ``_X_*`` below, and
+``xflags``; :mod:`armlab.model.unmodelled`, ``docs/gym.md``) are the loop's extended
+variant (:mod:`armlab.sim.loop` with ``UNMODELLED``), again with its arithmetic in its
+order: after step 1 the command enters a ring buffer of the last ``n_cd + 1`` commands and
+the one of ``n_cd`` actions ago (0 before) goes to the actuator (:func:`command_arms`);
+step 2 is :func:`armlab.sim.plant_step.rk4_block_ext` (actuator state, rate limit, rotor
+inertia, Stribeck, regularised sign) where the loop takes it, else :func:`rk4_block`
+with the delayed command in the torque rows; in step 4 the sensor's output enters a ring
+buffer of the last ``n_md + 1`` measurements and the law and the observation get the one
+of ``n_md`` actions ago (the first before; :func:`delay_measurement_arms`).  A diverged
+arm's actuator keeps its state of the period's start, with its joints; a new episode
+starts it at rest.  Without these parts ``X`` has no rows and none of it runs.
+
 Arms flagged in ``reset`` start a new episode instead (after the physics, whose result
 they discard): state, controller state and counter from their initial rows, reward 0.
 That is Gymnasium's next-step autoreset; :func:`step_arms` with ``do_step = False`` resets
