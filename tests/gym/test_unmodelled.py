@@ -218,3 +218,21 @@ def test_delay_buffers_over_the_memory_budget_are_refused(monkeypatch):
     ):
         ArmTrackVectorEnv(64, scenario=scenario(**{"delay.command_periods": 1000}))
     ArmTrackVectorEnv(64, scenario=scenario(**{"delay.command_periods": 100}))  # 0.15 MB
+
+
+def test_a_diverged_arm_keeps_its_actuator_state_of_the_periods_start():
+    sc = scenario("thesis_slow_sat", **{"actuator.model": "first_order",
+                                        "actuator.time_constant": 0.001})  # fmt: skip
+    env = ArmTrackEnv(scenario=sc, tau_max=1e6)
+    env.reset(seed=0)
+    arms = env.unwrapped._arms
+    before = arms.actuator_state()
+    for _ in range(env.episode_steps):
+        state = arms.state()
+        obs, r, te, tr, info = env.step(np.ones(2))
+        if te:
+            break
+        before = arms.actuator_state()
+    assert te and np.abs(before).max() > 1e4  # the lag's torque was far up its way
+    np.testing.assert_array_equal(arms.actuator_state(), before)
+    np.testing.assert_array_equal(info["state"], state[0])
