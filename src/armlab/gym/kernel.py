@@ -287,9 +287,13 @@ def delay_measurement_arms(P, X, i0, nb, n_cd, n_md, every, only):
         for jt in range(2):
             d = int(X[_X_UP + 2 * U_MDELAY + jt, j])
             rs = _back(slot, d, n_md) if k >= d else 0
-            m = X[mb + 4 * rs + jt, j]
-            P[_E_QM + jt, j] = m
+            P[_E_QM + jt, j] = X[mb + 4 * rs + jt, j]
             P[_E_QM + 2 + jt, j] = X[mb + 4 * rs + 2 + jt, j]
+    # the sines and cosines of every arm, branch-free so that the loop vectorises (an arm
+    # not measured now gets the values it has: its angles are those of its last instant)
+    for j in range(nb):
+        for jt in range(2):
+            m = P[_E_QM + jt, j]
             ms, mc = sincos(m)
             x = P[_Q1 + jt, j]
             P[_E_MT + 2 * jt, j] = ms if m != x else P[_S1 + 2 * jt, j]
