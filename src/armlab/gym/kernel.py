@@ -289,8 +289,8 @@ def delay_measurement_arms(P, X, i0, nb, n_cd, n_md, every, only):
             rs = _back(slot, d, n_md) if k >= d else 0
             P[_E_QM + jt, j] = X[mb + 4 * rs + jt, j]
             P[_E_QM + 2 + jt, j] = X[mb + 4 * rs + 2 + jt, j]
-    # the sines and cosines of every arm, branch-free so that the loop vectorises (an arm
-    # not measured now gets the values it has: its angles are those of its last instant)
+    # the sines and cosines of every arm, in a branch-free loop of their own (an arm not
+    # measured now gets the values it has: its angles are those of its last instant)
     for j in range(nb):
         for jt in range(2):
             m = P[_E_QM + jt, j]
