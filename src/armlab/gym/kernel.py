@@ -263,9 +263,11 @@ def command_arms(P, X, nb, n_cd):
             X[_X_UD + jt, j] = ud if n_cd > 0 else u
             dyn = X[_X_UP + 2 * U_DYN + jt, j]
             inf_rate = X[_X_UP + 2 * U_RATE + jt, j] == math.inf
-            ua = X[_X_UD + jt, j] if inf_rate else X[_X_UR + jt, j]
-            za = X[_X_ZA + 2 * jt, j]
-            X[_X_TA + jt, j] = X[_X_UP + 2 * U_C7 + jt, j] * za if dyn != 0.0 else ua
+            ud = X[_X_UD + jt, j]  # (every row loaded before the selects: no conditional
+            ur = X[_X_UR + jt, j]  # loads, which keep a loop scalar)
+            tz = X[_X_UP + 2 * U_C7 + jt, j] * X[_X_ZA + 2 * jt, j]
+            ua = ud if inf_rate else ur
+            X[_X_TA + jt, j] = tz if dyn != 0.0 else ua
 
 
 @njit(cache=True, error_model="numpy")
@@ -297,8 +299,10 @@ def delay_measurement_arms(P, X, i0, nb, n_cd, n_md, every, only):
             m = P[_E_QM + jt, j]
             ms, mc = sincos(m)
             x = P[_Q1 + jt, j]
-            P[_E_MT + 2 * jt, j] = ms if m != x else P[_S1 + 2 * jt, j]
-            P[_E_MT + 2 * jt + 1, j] = mc if m != x else P[_C1 + 2 * jt, j]
+            ts = P[_S1 + 2 * jt, j]  # (loaded first: no conditional load)
+            tc = P[_C1 + 2 * jt, j]
+            P[_E_MT + 2 * jt, j] = ms if m != x else ts
+            P[_E_MT + 2 * jt + 1, j] = mc if m != x else tc
 
 
 @njit(cache=True, error_model="numpy")
