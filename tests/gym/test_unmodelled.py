@@ -236,3 +236,31 @@ def test_a_diverged_arm_keeps_its_actuator_state_of_the_periods_start():
     assert te and np.abs(before).max() > 1e4  # the lag's torque was far up its way
     np.testing.assert_array_equal(arms.actuator_state(), before)
     np.testing.assert_array_equal(info["state"], state[0])
+
+
+def test_the_threaded_step_gives_the_serial_steps_bits_with_every_part_on(monkeypatch):
+    # Steps of PARALLEL_MIN_ARMS arms or more run their blocks on numba threads
+    # (kernel.step_arms), smaller ones in the calling thread (step_arms_serial).  Three
+    # blocks here (the last one partial), residual SMC, autoresets: the same transitions.
+    from armlab.gym import arms
+
+    n, steps = 130, 12
+    kw = {"scenario": scenario("thesis_dist3", **FULL), "physics_steps": 4,
+          "max_episode_steps": 5, "residual": "smc"}  # fmt: skip
+    actions = np.random.default_rng(1).uniform(-1, 1, (steps, n, 2))
+
+    def rollout():
+        envs = ArmTrackVectorEnv(n, **kw)
+        out = [envs.reset(seed=7)[0]]
+        for a in actions:
+            out.extend(envs.step(a)[:4])
+        return out
+
+    serial = rollout()
+    monkeypatch.setattr(arms, "PARALLEL_MIN_ARMS", 1)
+    threaded = rollout()
+    assert "parallel" in arms._entry  # the threaded step did run
+    for a, b in zip(serial, threaded, strict=True):
+        np.testing.assert_array_equal(a, b)
+    trunc = np.array(serial[4::4])
+    assert trunc[4].all() and not trunc[5].any()  # the episodes restarted on the way

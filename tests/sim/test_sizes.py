@@ -96,8 +96,17 @@ def test_signal_during_write_removes_the_temporary_file(tmp_path, sig, exc):
         os.kill(os.getpid(), sig)
         p.write_bytes(b"never")  # pragma: no cover
 
-    with pytest.raises(exc):
-        atomic_write(tmp_path / "data.csv", write)
+    # Python's own SIGINT handler, the signals unblocked, whatever an earlier test in this
+    # worker process left (once in CI the KeyboardInterrupt did not come; the earlier
+    # test was not found); atomic_write itself installs only its SIGTERM handler
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    blocked = signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        with pytest.raises(exc):
+            atomic_write(tmp_path / "data.csv", write)
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+        signal.signal(signal.SIGINT, previous)
     assert list(tmp_path.iterdir()) == []
     assert signal.getsignal(signal.SIGTERM) is not None  # the handler is put back
     atomic_write(tmp_path / "data.csv", lambda p: p.write_text("ok"))
