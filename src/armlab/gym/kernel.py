@@ -62,6 +62,7 @@ from numba import njit, prange
 
 from armlab.disturbance.layout import F_TAB
 from armlab.gym.disturbance import disturbance_at
+from armlab.model.sensing import reading
 from armlab.model.unmodelled import N_UF, U_C7, U_CDELAY, U_DYN, U_MDELAY, U_RATE
 from armlab.numerics.fastmath import clip, sincos
 from armlab.numerics.rng import hash_normal_pair_fast
@@ -165,9 +166,9 @@ def measure_arms(P, i0, nb, seeds, sens, noisy, Tc, every, only):
     """The sensor's output at each arm's current control sample (its step counter ``k``)
     into the rows ``_E_QM`` of the block workspace ``P`` (and the filter's ``_E_VF``,
     ``_E_QP``, the measured trig rows ``_E_MT``), for every arm of the block (``every``)
-    or those of ``only[i0 + j]``: the loop's ``measure`` without the delay, the same
-    operations in the same order (module docstring), branch-free per arm so that the
-    loop over all arms vectorises.  Compiled on its own (inlined into the step it added a
+    or those of ``only[i0 + j]``: the loop's sensor without the delay, through the same
+    :func:`armlab.model.sensing.reading` (module docstring), branch-free per arm so that
+    the loop over all arms vectorises.  Compiled on its own (inlined into the step it added a
     third to the step's compile time)."""
     nb = min(max(nb, 0), BLOCK)
     # in a local array of constant shape (compile-time row distances: the arm loop
@@ -188,25 +189,17 @@ def measure_arms(P, i0, nb, seeds, sens, noisy, Tc, every, only):
         seed = seeds[i0 + j]
         for jt in range(2):
             q = L[jt, j]
-            qd = L[2 + jt, j]
-            dq = sens[S_QUANT, jt]
-            qm = dq * math.floor(q / dq + 0.5) if dq != 0.0 else q
             zq = 0.0
             zr = 0.0
             if noisy:  # the two normals of one Box-Muller pair, as the loop
                 zq, zr = hash_normal_pair_fast(seed, 4 + jt, k)
-            sq = sens[S_QNOISE, jt]
-            sr = sens[S_RNOISE, jt]
-            qm = qm + sq * zq if sq != 0.0 else qm
-            diff = sens[S_DIFF, jt] != 0.0
-            vf = L[9 + jt, j]
-            raw = (qm - L[11 + jt, j]) / Tc
-            vf_next = vf + sens[S_ALPHA, jt] * (raw - vf)
-            vf = vf_next if (diff and k > 0) else vf
+            qm, v, vf = reading(
+                q, L[2 + jt, j], sens[S_QUANT, jt], sens[S_QNOISE, jt], sens[S_RNOISE, jt],
+                sens[S_DIFF, jt] != 0.0, sens[S_ALPHA, jt], L[9 + jt, j], L[11 + jt, j],
+                zq, zr, k, Tc,
+            )  # fmt: skip
             L[9 + jt, j] = vf
             L[11 + jt, j] = qm
-            v = vf if diff else qd
-            v = v + sr * zr if sr != 0.0 else v
             L[13 + jt, j] = qm
             L[15 + jt, j] = v
             # sin, cos of the measured angle (the true state's where it is the true angle,

@@ -100,7 +100,8 @@ def _loop_sources_digest() -> str:
         root = Path(__file__).resolve().parents[1]
         files = [root / "sim" / "loop.py", root / "sim" / "rk4.py", root / "sim" / "workspace.py",
                  root / "sim" / "plant_step.py", root / "model" / "dynamics.py",
-                 root / "model" / "unmodelled.py", root / "disturbance" / "layout.py",
+                 root / "model" / "unmodelled.py", root / "model" / "sensing.py",
+                 root / "disturbance" / "layout.py",
                  *sorted(root.joinpath("numerics").glob("*.py"))]  # fmt: skip
         h = hashlib.sha1()
         for f in files:

@@ -53,6 +53,7 @@ from armlab.disturbance.layout import (
     F_UNI,
 )  # fmt: skip
 from armlab.model.dynamics import accel, accel_ext
+from armlab.model.sensing import reading
 from armlab.model.unmodelled import (
     N_UF,
     U_ALPHA,
@@ -364,30 +365,22 @@ def _run_block(
 
     def sense(j, k, jt, noisy):
         """Extended variant: the sensor output of joint ``jt`` of arm ``j`` at sample ``k``
-        (quantised, noisy angle; true or filtered difference rate, noisy) into ``_QM``.
+        (:func:`armlab.model.sensing.reading`) into ``_QM``.
         Branch-free per arm, so that its arm loop vectorises: ``noisy`` (the block's) and
         ``jt`` are constants of each loop that calls it (a branch on the one, or a loop
         over the other, inside the arm loop kept it scalar)."""
-        q = W[_Q1 + jt, j]
-        qd = W[_W1 + jt, j]
-        dq = W[_UP + 2 * U_QUANT + jt, j]
-        qm = dq * math.floor(q / dq + 0.5) if dq != 0.0 else q
         zq = 0.0
         zr = 0.0
         if noisy:  # angle and rate noise: the two normals of one Box-Muller pair
             zq, zr = hash_normal_pair_fast(seeds[i0 + j], 4 + jt, k)
-        sq = W[_UP + 2 * U_QNOISE + jt, j]
-        sr = W[_UP + 2 * U_RNOISE + jt, j]
-        qm = qm + sq * zq if sq != 0.0 else qm
-        diff = W[_UP + 2 * U_DIFF + jt, j] != 0.0
-        vf = W[_VF + jt, j]
-        raw = (qm - W[_QP + jt, j]) / Tc
-        vf_next = vf + W[_UP + 2 * U_ALPHA + jt, j] * (raw - vf)
-        vf = vf_next if (diff and k > 0) else vf
+        qm, v, vf = reading(
+            W[_Q1 + jt, j], W[_W1 + jt, j], W[_UP + 2 * U_QUANT + jt, j],
+            W[_UP + 2 * U_QNOISE + jt, j], W[_UP + 2 * U_RNOISE + jt, j],
+            W[_UP + 2 * U_DIFF + jt, j] != 0.0, W[_UP + 2 * U_ALPHA + jt, j],
+            W[_VF + jt, j], W[_QP + jt, j], zq, zr, k, Tc,
+        )  # fmt: skip
         W[_VF + jt, j] = vf
         W[_QP + jt, j] = qm
-        v = vf if diff else qd
-        v = v + sr * zr if sr != 0.0 else v
         W[_QM + jt, j] = qm
         W[_QM + 2 + jt, j] = v
 
