@@ -5,7 +5,9 @@ by one RK4 step, each called once per step and block:
 
 * :func:`rk4_block_ext`: the arm with its actuators, Stribeck friction, regularised sign
   and rotor inertia (:func:`armlab.sim.rk4.rk4_step_ext`), for the loop's extended
-  variant (:mod:`armlab.sim.loop`, ``UNMODELLED``);
+  variant (:mod:`armlab.sim.loop`, ``UNMODELLED``) and the environments; a block none of
+  whose arms has Stribeck friction or a regularised sign takes it without those terms
+  (:func:`armlab.model.dynamics.accel_ext_coulomb`, the same numbers);
 * :func:`rk4_block`: the plain arm under the torque held in ``_TAU1``, ``_TAU2``
   (:func:`armlab.sim.rk4.rk4_step`), for the plain loop, for the extended variant's
   blocks whose arms have none of those plant parts (a sensor or a delay only) and for the
@@ -101,7 +103,7 @@ def rk4_block_ext(W, nb, h):
     nb = min(max(nb, 0), BLOCK)
 
     # any arm with Stribeck friction or a regularised sign (else the fast pass goes
-    # without their exp and tanh: half of the step's cost, and the same numbers)
+    # without their exp and tanh, most of the step's cost, with the same numbers)
     stribeck = False
     for j in range(nb):
         for jt in range(2):
