@@ -67,19 +67,6 @@ def armlab_vector(n: int, seconds: float, physics_steps: int, scenario=SCENARIO,
     return rate(lambda: envs.step(a), n, seconds, 100_000)
 
 
-def sensor_rates(n: int, seconds: float, physics_steps: int, rounds: int = 3) -> tuple:
-    """Best env steps/s without and with :data:`SENSOR` over ``rounds`` alternate timings
-    (the best of each: on a shared machine the slow ones are other work)."""
-    from armlab.scenarios import load_scenario
-
-    noisy = load_scenario(SCENARIO).with_overrides(SENSOR)
-    plain, sensed = 0.0, 0.0
-    for _ in range(rounds):
-        plain = max(plain, armlab_vector(n, seconds, physics_steps)[0])
-        sensed = max(sensed, armlab_vector(n, seconds, physics_steps, scenario=noisy)[0])
-    return plain, sensed
-
-
 #: Every part of the unmodelled dynamics at once (docs/gym.md, "Actuator, delays,
 #: Stribeck friction"), with the sensor of :data:`SENSOR`.
 UNMODELLED = {
@@ -89,17 +76,20 @@ UNMODELLED = {
 }  # fmt: skip
 
 
-def unmodelled_rates(n: int, seconds: float, physics_steps: int, rounds: int = 3) -> tuple:
-    """Best env steps/s of the plain scenario and with :data:`UNMODELLED` over ``rounds``
-    alternate timings."""
+def rates_against_plain(
+    overrides: dict, n: int, seconds: float, physics_steps: int, rounds: int = 3
+) -> tuple[float, float]:
+    """Best env steps/s of the plain scenario and of it with ``overrides`` (:data:`SENSOR`,
+    :data:`UNMODELLED`) over ``rounds`` alternate timings (the best of each: on a shared
+    machine the slow ones are other work)."""
     from armlab.scenarios import load_scenario
 
-    full = load_scenario(SCENARIO).with_overrides(UNMODELLED)
-    plain, ext = 0.0, 0.0
+    changed = load_scenario(SCENARIO).with_overrides(overrides)
+    plain, other = 0.0, 0.0
     for _ in range(rounds):
         plain = max(plain, armlab_vector(n, seconds, physics_steps)[0])
-        ext = max(ext, armlab_vector(n, seconds, physics_steps, scenario=full)[0])
-    return plain, ext
+        other = max(other, armlab_vector(n, seconds, physics_steps, scenario=changed)[0])
+    return plain, other
 
 
 def sync_vector(n: int, seconds: float, physics_steps: int) -> tuple[float, int]:
@@ -189,7 +179,7 @@ def main(argv: list[str] | None = None) -> None:
     ps = args.physics_steps
     if args.only_unmodelled:
         n = max(args.sizes)
-        r_plain, r_ext = unmodelled_rates(n, args.seconds, ps)
+        r_plain, r_ext = rates_against_plain(UNMODELLED, n, args.seconds, ps)
         print(f"N={n}: everything on {r_ext:,.0f} env steps/s, plain {r_plain:,.0f} /s, "
               f"ratio {r_ext / r_plain:.2f}")  # fmt: skip
         return
@@ -221,11 +211,11 @@ def main(argv: list[str] | None = None) -> None:
         print(f"\nN={n} in the calling thread only (no numba threads): {r_one:,.0f} env steps/s")
     r_res, _ = armlab_vector(n, args.seconds, ps, residual="smc")
     print(f"residual smc (law called per arm per action), N={n}: {r_res:,.0f} env steps/s")
-    r_plain, r_sens = sensor_rates(n, args.seconds, ps)
+    r_plain, r_sens = rates_against_plain(SENSOR, n, args.seconds, ps)
     print(f"sensor (encoder 4096, noise on angle and rate, difference velocity), N={n}: "
           f"{r_sens:,.0f} env steps/s against {r_plain:,.0f} /s without (best of 3 "
           f"alternate timings each), ratio {r_sens / r_plain:.2f}")  # fmt: skip
-    r_plain, r_ext = unmodelled_rates(n, args.seconds, ps)
+    r_plain, r_ext = rates_against_plain(UNMODELLED, n, args.seconds, ps)
     print(f"everything on (second-order actuator, rate limit, delays 2 and 1, Stribeck, "
           f"regularised sign, sensor), N={n}: {r_ext:,.0f} env steps/s against "
           f"{r_plain:,.0f} /s plain (best of 3 alternate timings each), ratio "

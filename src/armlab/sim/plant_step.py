@@ -110,11 +110,10 @@ def rk4_block_ext(W, nb, h):
             stribeck = stribeck or (W[_UP + 2 * U_FS + jt, j] != W[_PL + 7 + jt, j]
                                     or W[_UP + 2 * U_IEPS + jt, j] != 0.0)  # fmt: skip
 
-    def step(j, exact, full):
-        """Arm ``j`` from its state rows (fast mode, saving them) or from the saved rows
-        (``exact``); stores the new state; returns 1.0 if the fast mode was not valid.
-        ``full`` False (a constant at each call): the fast mode without the Stribeck and
-        regularised-sign terms."""
+    def step(j, exact, kernel):
+        """Arm ``j`` with ``kernel`` (a fast step, or the exact one) from its state rows
+        (fast mode, saving them) or from the saved rows (``exact``); stores the new state;
+        returns 1.0 if the fast mode was not valid."""
         src = _BK if exact else _Q1
         zs = _ZBK if exact else _ZA
         us = _URB if exact else _UR
@@ -174,13 +173,7 @@ def rk4_block_ext(W, nb, h):
         u = (ua1, uh1, un1, ua2, uh2, un2)
         d = (W[_DA1, j], W[_DA2, j], W[_DH1, j], W[_DH2, j], W[_DN1, j], W[_DN2, j])
         # fmt: on
-        if exact:
-            y = rk4_step_ext_exact(pl, fr, x, z, ca, cb, u, d, h)
-        elif full:
-            y = _rk4_step_ext_fast(pl, fr, x, z, ca, cb, u, d, h)
-        else:
-            y = _rk4_step_ext_fast_coulomb(pl, fr, x, z, ca, cb, u, d, h)
-        y1, y2, w1, w2, na1, nb1, na2, nb2, big = y
+        y1, y2, w1, w2, na1, nb1, na2, nb2, big = kernel(pl, fr, x, z, ca, cb, u, d, h)
         W[_Q1, j] = y1
         W[_Q1 + 1, j] = y2
         W[_W1, j] = w1
@@ -199,21 +192,21 @@ def rk4_block_ext(W, nb, h):
         W[_C2, j] = c2
         return big
 
-    n_big = 0  # an integer count: a float sum would need reassociation to vectorise
-    if stribeck:
+    def fast_pass(kernel):
+        """Every arm in the fast mode; how many it was not valid for (an integer count: a
+        float sum would need reassociation to vectorise)."""
+        n_big = 0
         for j in range(nb):
-            big = step(j, False, True)
+            big = step(j, False, kernel)
             W[_BIG, j] = big
             n_big += 1 if big != 0.0 else 0
-    else:
-        for j in range(nb):
-            big = step(j, False, False)
-            W[_BIG, j] = big
-            n_big += 1 if big != 0.0 else 0
+        return n_big
+
+    n_big = fast_pass(_rk4_step_ext_fast) if stribeck else fast_pass(_rk4_step_ext_fast_coulomb)
     if n_big > 0:
         for j in range(nb):
             if W[_BIG, j] != 0.0:
-                step(j, True, True)
+                step(j, True, rk4_step_ext_exact)
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
