@@ -165,9 +165,11 @@ def test_simulate_page(simulated, opened):
         )
         return float(d.min()), float(res.t[int(np.argmin(d))]), float(label)
 
+    # the arm waits at t = 0 until the user moves the slider (no animation on opening)
+    o.page.wait_for_timeout(1500)
     before = _arm(o.page)
     d0, t0, label0 = shown()
-    assert d0 < 2e-3 and abs(t0 - label0) < 0.01, (d0, t0, label0)
+    assert d0 < 2e-3 and label0 == 0.0 and t0 < 0.01, (d0, t0, label0)
     o.page.locator("#arm .slider-rail-rect").scroll_into_view_if_needed()
     rail = o.page.locator("#arm .slider-rail-rect").bounding_box()
     o.page.mouse.click(rail["x"] + 0.75 * rail["width"], rail["y"] + rail["height"] / 2)

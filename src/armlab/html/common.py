@@ -113,8 +113,14 @@ def figure_div(fig: go.Figure, div_id: str, caption: str = "") -> str:
     """``fig`` as a ``<div id=div_id>`` and the script that draws it (no plotly.js)."""
     if not re.fullmatch(r"[A-Za-z][\w-]*", div_id):
         raise ValueError(f"`div_id` must be a plain HTML id, got {div_id!r}")
+    # auto_play=False: an animated figure (the arm) waits at its first frame for the user
     body = fig.to_html(
-        full_html=False, include_plotlyjs=False, div_id=div_id, config=CONFIG, include_mathjax=False
+        full_html=False,
+        include_plotlyjs=False,
+        div_id=div_id,
+        config=CONFIG,
+        include_mathjax=False,
+        auto_play=False,
     )
     cap = f'<p class="note">{caption}</p>' if caption else ""
     return f'<div class="figure">{body}{cap}</div>'
