@@ -20,6 +20,8 @@ import pandas as pd
 import pytest
 from tests.browser.conftest import SCREENSHOTS
 
+from armlab.metrics import METRIC_UNITS
+
 UNIT = re.compile(r"\([^()]+\)\s*$")
 
 #: What the page says of each plot: id, trace count, axis titles, and the arm trace.
@@ -236,6 +238,10 @@ def test_tune_page(tuned, opened):
     if (out / "importances.csv").is_file():
         expected["importances"] = 2
     o.check(expected, "tune")
+    # the validation has a panel per objective, its y axis titled with that objective's unit
+    ys = [t for k, t, _ in o.plots["validation"]["titles"] if k.startswith("y") and t]
+    units = (METRIC_UNITS["rms_error_after"], METRIC_UNITS["torque_variation"])  # MULTI's
+    assert ys == [f"{n} ({u})" for n, u in zip(best["objectives"], units, strict=True)], ys
 
 
 def test_reproduce_page(reproduced, opened):

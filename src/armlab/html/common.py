@@ -92,11 +92,13 @@ def esc(text: Any) -> str:
     return _html.escape(str(text), quote=True)
 
 
-def new_figure(title: str = "", **layout: Any) -> go.Figure:
-    """A :class:`plotly.graph_objects.Figure` with the house layout and ``title``."""
+def new_figure(title: str = "", subplots: dict | None = None, **layout: Any) -> go.Figure:
+    """A :class:`plotly.graph_objects.Figure` with the house layout and ``title``; with
+    ``subplots``, the grid of :func:`plotly.subplots.make_subplots` (its arguments)."""
     import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
 
-    fig = go.Figure()
+    fig = go.Figure() if subplots is None else make_subplots(**subplots)
     fig.update_layout(
         title={"text": title},
         template="plotly_white",

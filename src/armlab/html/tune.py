@@ -164,19 +164,22 @@ def tune_figures(out: Path, labels: list[str], units: list[str]) -> dict[str, An
 
     val = _read(out, "validation.csv")
     if val is not None and len(val):
+        # one panel per objective: the objectives have units of their own
         f = new_figure(
-            "Validation: training against held-out ensemble", height=420, barmode="group"
+            "Validation: training against held-out ensemble",
+            subplots={"rows": 1, "cols": len(labels), "subplot_titles": labels},
+            height=420,
+            barmode="group",
         )
         x = [f"trial {int(n)}" for n in val["number"]]
         for k, lab in enumerate(labels):
-            f.add_trace(go.Bar(x=x, y=val[f"train_objective_{k}"], name=f"{lab}, training"))
+            f.add_trace(go.Bar(x=x, y=val[f"train_objective_{k}"], name=f"{lab}, training"),
+                        row=1, col=k + 1)  # fmt: skip
             h = val[f"heldout_objective_{k}"]
             if h.notna().any() and (h.astype(str) != "").any():
-                f.add_trace(go.Bar(x=x, y=h, name=f"{lab}, held-out"))
-        f.update_xaxes(title_text="validated point")
-        f.update_yaxes(
-            title_text=f"objective ({units[0] if len(set(units)) == 1 else 'per objective'})"
-        )
+                f.add_trace(go.Bar(x=x, y=h, name=f"{lab}, held-out"), row=1, col=k + 1)
+            f.update_xaxes(title_text="validated point", row=1, col=k + 1)
+            f.update_yaxes(title_text=f"{lab} ({units[k]})", row=1, col=k + 1)
         figs["validation"] = f
     return figs
 
