@@ -149,21 +149,67 @@ def test_df_against_lprs_integrator_with_delay():
     assert df.amplitude_q / ex.amplitude_q == pytest.approx(32 / math.pi**3, rel=1e-4)
 
 
-@pytest.mark.parametrize(
-    "kw",
-    [{"delay": 5e-4}, {"delay": 2e-3}, {"actuator": "first_order", "time_constant": 2e-3,
-     "delay": 5e-4}, {"actuator": "second_order", "natural_frequency": 200.0},
-     {"actuator": "second_order", "natural_frequency": 1000.0}],
-)  # fmt: skip
-def test_df_within_stated_bounds_of_lprs(kw):
-    # docs/chattering.md section 3: for these low-pass loops the DF's frequency is 0 - 6 %
-    # high and its amplitude of sigma between the triangle-wave limit 8/pi^2 (relative
-    # degree 1) and 1 (a strong low-pass passes only the fundamental)
-    loop = JointLoop(c=C_INV, lam=LAM, period=1e-4, **kw)
+def test_df_first_order_lag_limit():
+    # docs/chattering.md section 3: for a first-order lag much slower than the delay
+    # (tau >> theta, lambda -> 0) Im J ~ (pi^4/96)/x - (pi^2/8) x in x = Omega sqrt(tau
+    # theta): LPRS at x = pi/sqrt(12), the DF at x = 1; amplitude ratios 8/(3 pi) (s, a
+    # parabolic wave) and 4/(sqrt(3) pi) (the angle, one integral further)
+    tau, theta = 100.0, 1e-6
+    loop = JointLoop(c=C_INV, lam=1e-6, delay=theta, actuator="first_order", time_constant=tau)
     df, ex = describing_function(loop, K), lprs_oscillation(loop, K)
-    assert 1.0 <= df.omega / ex.omega <= 1.06
-    assert 8 / math.pi**2 - 1e-3 <= df.amplitude_s / ex.amplitude_s <= 1.0
-    assert 0.85 <= df.amplitude_q / ex.amplitude_q <= 32 / math.pi**3 + 1e-3
+    x = math.sqrt(tau * theta)
+    assert ex.omega * x == pytest.approx(math.pi / math.sqrt(12), rel=1e-3)
+    assert df.omega * x == pytest.approx(1.0, rel=1e-3)
+    assert df.omega / ex.omega == pytest.approx(2 * math.sqrt(3) / math.pi, rel=1e-3)
+    assert df.amplitude_s / ex.amplitude_s == pytest.approx(8 / (3 * math.pi), rel=1e-3)
+    assert df.amplitude_q / ex.amplitude_q == pytest.approx(4 / (math.sqrt(3) * math.pi),
+                                                            rel=1e-3)  # fmt: skip
+
+
+def _ratios(loop, k=K):
+    df, ex = describing_function(loop, k), lprs_oscillation(loop, k)
+    return df.omega / ex.omega, df.amplitude_s / ex.amplitude_s, df.amplitude_q / ex.amplitude_q
+
+
+@pytest.mark.parametrize("c", [C_INV, 10.0])
+def test_df_within_derived_bounds_of_lprs(c):
+    # docs/chattering.md section 3: with a delay and / or a first-order lag the DF / LPRS
+    # ratios lie between the two closed-form limits (relative degree 1: 1, 8/pi^2, 32/pi^3;
+    # a slow lag: 2 sqrt(3)/pi, 8/(3 pi), 4/(sqrt(3) pi)), here over the thesis loop
+    cases = [{"delay": d} for d in (1e-4, 1e-3, 5e-3)]
+    cases += [{"actuator": "first_order", "time_constant": tau, "delay": d}
+              for tau in (1e-4, 1e-3, 1e-2, 1e-1, 1.0) for d in (0.0, 3e-4, 2e-3)]  # fmt: skip
+    w_hi = 2 * math.sqrt(3) / math.pi
+    lo_s, hi = 8 / math.pi**2, 32 / math.pi**3
+    lo_q = 4 / (math.sqrt(3) * math.pi)
+    seen = []
+    for kw in cases:
+        w, a_s, a_q = _ratios(JointLoop(c=c, lam=LAM, period=1e-4, **kw))
+        assert 1.0 - 1e-6 <= w <= w_hi, (kw, w)
+        assert lo_s - 1e-4 <= a_s <= hi, (kw, a_s)
+        assert lo_q <= a_q <= hi, (kw, a_q)
+        seen.append((w, a_q))
+    # and the range is used: the slow lag comes within 1 % of the derived limits
+    assert max(w for w, _ in seen) > 0.99 * w_hi
+    assert min(a for _, a in seen) < 1.01 * lo_q
+
+
+def test_df_second_order_envelope():
+    # docs/chattering.md section 3: no bound for second-order actuators; damping 0.7 keeps
+    # the DF within -1 .. +2 % in frequency, s 0.8 .. 1, angle 0.95 .. 1.05; a lightly
+    # damped fast actuator and an overdamped slow one put it far off
+    for wn in (30.0, 300.0, 3000.0, 1e4):
+        for d in (0.0, 5e-4, 5e-3):
+            loop = JointLoop(c=C_INV, lam=LAM, period=1e-4, delay=d, actuator="second_order",
+                             natural_frequency=wn)  # fmt: skip
+            w, a_s, a_q = _ratios(loop)
+            assert 0.99 <= w <= 1.02 and 0.8 <= a_s <= 1.0 and 0.95 <= a_q <= 1.05, (wn, d)
+    w, _, a_q = _ratios(JointLoop(c=C_INV, lam=LAM, delay=5e-4, actuator="second_order",
+                                  natural_frequency=1e4, damping=0.3))  # fmt: skip
+    assert w < 0.93 and a_q > 1.2
+    w, _, a_q = _ratios(JointLoop(c=C_INV, lam=LAM, delay=5e-3, actuator="second_order",
+                                  natural_frequency=56.0, damping=1.5))  # fmt: skip
+    assert w > 1.04 and a_q < 0.89
 
 
 def test_lprs_series_and_errors():
