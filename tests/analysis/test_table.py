@@ -3,6 +3,11 @@ section 4): the LPRS within the stated bounds of armlab's compiled loop held at 
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 from armlab.analysis.table import CASES, Case, compare_case, main, markdown
@@ -45,3 +50,14 @@ def test_bad_arguments(capsys):
     assert "--delay-ms" in capsys.readouterr().err
     assert main(["--first-order-ms", "-1"]) == 2
     assert "--first-order-ms" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("module", ["armlab.analysis.table", "armlab.analysis.study"])
+def test_module_runs_without_runpy_warning(module):
+    # docs/chattering.md tells users to run these with python -m: the package must not
+    # import them first (runpy then warns of "unpredictable behaviour")
+    src = str(Path(__file__).resolve().parents[2] / "src")
+    env = {**os.environ, "PYTHONPATH": src + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    p = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-m", module, "--help"],
+                       capture_output=True, text=True, env=env, timeout=120)  # fmt: skip
+    assert p.returncode == 0 and "usage" in p.stdout, p.stderr

@@ -18,8 +18,25 @@ from armlab.analysis.relay import (
     lprs_oscillation,
     waveform,
 )
-from armlab.analysis.study import boundary_layer_criterion, run_study
-from armlab.analysis.table import compare_case, comparison_table
+
+#: Names of the two runnable modules, imported on first use (PEP 562): imported here, they
+#: would be in ``sys.modules`` before ``python -m armlab.analysis.table`` runs them, and
+#: runpy warns of that.
+_LAZY = {
+    "boundary_layer_criterion": "study",
+    "run_study": "study",
+    "compare_case": "table",
+    "comparison_table": "table",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f"armlab.analysis.{_LAZY[name]}"), name)
+    raise AttributeError(f"module 'armlab.analysis' has no attribute {name!r}")
+
 
 __all__ = [
     "ACTUATORS",
