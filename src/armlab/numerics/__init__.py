@@ -8,8 +8,10 @@ Python-style zero-division checks whose branches would stop the loop from vector
 
 from numba import njit
 
+from armlab.numerics import cache
 from armlab.numerics.target import prefer_wide_vectors
 
 prefer_wide_vectors()  # before numba compiles anything of armlab; see armlab.numerics.target
+cache.install()  # before any of armlab's functions is decorated; see armlab.numerics.cache
 
 inline_jit = njit(cache=True, inline="always", error_model="numpy")

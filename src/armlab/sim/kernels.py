@@ -52,9 +52,9 @@ GENERIC_MAX_ARMS = 64
 def cache_dir() -> Path:
     """Folder for generated modules (``$ARMLAB_CACHE_DIR/kernels`` or
     ``~/.cache/armlab/kernels``)."""
-    root = os.environ.get("ARMLAB_CACHE_DIR")
-    base = Path(root) if root else Path.home() / ".cache" / "armlab"
-    return base / "kernels"
+    from armlab.numerics.cache import cache_root
+
+    return cache_root() / "kernels"
 
 
 # ---- digests ------------------------------------------------------------------------
