@@ -185,6 +185,22 @@ def test_simulate_page(simulated, opened):
     assert d1 < 2e-3 and 0.5 < t1 < 1.0 and abs(t1 - label1) < 0.01, (d1, t1, label1)
     o.page.locator("#arm").scroll_into_view_if_needed()
     o.page.screenshot(path=str(SCREENSHOTS / "simulate_arm.png"))
+    # play runs the animation from the slider's frame on, pause stops it; interrupting an
+    # animation gives no page error (plotly's own buttons left its promise unhandled)
+    active = "() => document.getElementById('arm')._fullLayout.sliders[0].active"
+    start = o.page.evaluate(active)  # 3/4 along: 600 ms of play stays before the end
+    o.page.locator("#arm-play").click()
+    o.page.wait_for_timeout(600)
+    o.page.locator("#arm-pause").click()
+    o.page.wait_for_timeout(300)
+    paused = o.page.evaluate(active)
+    o.page.wait_for_timeout(600)
+    assert paused > start and o.page.evaluate(active) == paused, (start, paused)
+    o.page.locator("#arm-play").click()
+    o.page.wait_for_timeout(200)
+    o.page.locator("#arm-pause").click()
+    o.page.wait_for_timeout(300)
+    assert o.errors == [], f"page errors on play / pause: {o.errors}"
 
 
 def test_compare_page(compared, opened):

@@ -215,8 +215,33 @@ def simulate_figures(result: SimulationResult) -> dict[str, Any]:
     return figs
 
 
+#: Milliseconds per frame of the arm's animation.
+ARM_FRAME_MS = 40
+
+#: Play / pause of the arm, outside the figure: plotly's own buttons leave the promise of
+#: an interrupted animation unhandled (an "Uncaught (in promise)" page error on pause).
+ARM_BUTTONS = (
+    '<p class="controls"><button type="button" id="arm-play">play</button> '
+    '<button type="button" id="arm-pause">pause</button></p>'
+)
+ARM_JS = """
+(function () {
+  function go(frames, opts) {  // an interrupted animation rejects its promise: expected
+    Plotly.animate('arm', frames, opts).catch(function () {});
+  }
+  document.getElementById('arm-play').addEventListener('click', function () {
+    go(null, {frame: {duration: %(frame_ms)d, redraw: false}, transition: {duration: 0},
+              mode: 'immediate', fromcurrent: true});
+  });
+  document.getElementById('arm-pause').addEventListener('click', function () {
+    go([null], {frame: {duration: 0, redraw: false}, mode: 'immediate'});
+  });
+})();
+"""
+
+
 def arm_figure(result: SimulationResult, frames: int = ARM_FRAMES) -> go.Figure:
-    """The arm at ``frames`` instants with a time slider and play / pause buttons.
+    """The arm at ``frames`` instants with a time slider (the page adds play / pause).
 
     Trace 0 is the arm (base, elbow, tip) whose coordinates each frame replaces; traces 1
     and 2 are the reference and actual tip paths.  Link lengths from ``info["plant"]``.
@@ -286,41 +311,15 @@ def arm_figure(result: SimulationResult, frames: int = ARM_FRAMES) -> go.Figure:
     reach = 1.08 * (l1 + l2)
     fig.update_xaxes(title_text="x (m)", range=[-reach, reach], zeroline=True)
     fig.update_yaxes(title_text="y (m)", range=[-reach, reach], scaleanchor="x", scaleratio=1)
-    anim = {
-        "frame": {"duration": 40, "redraw": False},
-        "transition": {"duration": 0},
-        "mode": "immediate",
-    }
+    # a slider step jumps to its frame (no transition)
+    jump = {"frame": {"duration": 0, "redraw": False}, "transition": {"duration": 0},
+            "mode": "immediate"}  # fmt: skip
     fig.update_layout(
-        updatemenus=[
-            {
-                "type": "buttons",
-                "direction": "left",
-                "x": 0.0,
-                "y": -0.12,
-                "xanchor": "left",
-                "buttons": [
-                    {
-                        "label": "play",
-                        "method": "animate",
-                        "args": [None, {**anim, "fromcurrent": True}],
-                    },
-                    {
-                        "label": "pause",
-                        "method": "animate",
-                        "args": [
-                            [None],
-                            {"frame": {"duration": 0, "redraw": False}, "mode": "immediate"},
-                        ],
-                    },
-                ],
-            }
-        ],
         sliders=[
             {
                 "active": 0,
-                "x": 0.12,
-                "len": 0.88,
+                "x": 0.0,
+                "len": 1.0,
                 "y": -0.08,
                 "yanchor": "top",
                 "currentvalue": {"prefix": "t = ", "suffix": " s"},
@@ -328,7 +327,7 @@ def arm_figure(result: SimulationResult, frames: int = ARM_FRAMES) -> go.Figure:
                     {
                         "label": fr.name,
                         "method": "animate",
-                        "args": [[fr.name], {**anim, "frame": {"duration": 0, "redraw": False}}],
+                        "args": [[fr.name], jump],
                     }
                     for fr in frames_
                 ],
@@ -420,12 +419,15 @@ def simulate_page(
     body.insert(4, f'<nav class="toc">{toc}</nav>')
     for div, fig in figs.items():
         body += [f'<h2 id="h-{div}">{esc(FIGURES[div])}</h2>', figure_div(fig, div)]
+        if div == "arm":
+            body.append(ARM_BUTTONS)
     missing = [FIGURES[k] for k in FIGURES if k not in figs]
     if missing:
         body.append(
             f'<p class="note">Not drawn (no data in this run): {esc(", ".join(missing))}.</p>'
         )
-    return page(f"armlab simulate {name}", "\n".join(body + params))
+    scripts = [ARM_JS % {"frame_ms": ARM_FRAME_MS}] if "arm" in figs else []
+    return page(f"armlab simulate {name}", "\n".join(body + params), scripts=scripts)
 
 
 def write_simulate_page(
