@@ -155,3 +155,15 @@ def test_bad_input_is_found_before_any_run_or_folder(tmp_path, monkeypatch, no_r
         assert w in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
     assert (tmp_path / "a_file").read_text() == "keep me"
+
+
+def test_compare_refuses_two_scenarios_of_one_name(tmp_path, monkeypatch, no_runs):
+    # edited copies of one built-in keep its `name`: compare would merge their rows and ranks
+    monkeypatch.chdir(tmp_path)
+    toml = invoke("show", "thesis_dist2").stdout
+    (tmp_path / "a.toml").write_text(toml)
+    (tmp_path / "b.toml").write_text(toml.replace("t_final = 20.0", "t_final = 12.0"))
+    err = one_error(invoke("compare", "--controllers", "smc", "--scenarios", "a.toml,b.toml",
+                           "--out", "new"))  # fmt: skip
+    assert "`thesis_dist2`" in err and "a.toml" in err and "b.toml" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.toml", "b.toml"]

@@ -50,3 +50,16 @@ def test_unknown_controller_and_scenario(tmp_path):
         run_comparison(["nope"], ["hold_fixed"], tmp_path, progress=False)
     with pytest.raises(ValueError, match="unknown scenario"):
         run_comparison(["smc"], ["no_such_case"], tmp_path, progress=False)
+
+
+def test_figure_file_names_come_from_safe_stems():
+    from armlab.compare import check_scenario_names, figure_stem
+    from armlab.scenarios import load_scenario
+
+    assert figure_stem("dist2 / heavy") == "dist2___heavy"
+    assert figure_stem("thesis_dist2") == "thesis_dist2"
+    base = load_scenario("thesis_dist2")
+    a, b = (base.with_overrides({"name": n}) for n in ("x/y", "x_y"))
+    check_scenario_names([a, base])
+    with pytest.raises(ParameterError, match="file name"):
+        check_scenario_names([a, b], ["a.toml", "b.toml"])

@@ -664,7 +664,11 @@ def _checked_compare(controllers: str, scenarios: str, out: Path) -> tuple[list[
     names = _expand(_names(controllers, "all"), "all", available())
     checks.check_controllers(names, available())
     wanted = _expand(_names(scenarios, "thesis"), "thesis", THESIS_SET)
-    return names, [_load(s, {}) for s in wanted]
+    scs = [_load(s, {}) for s in wanted]
+    from armlab.compare import check_scenario_names
+
+    check_scenario_names(scs, wanted)
+    return names, scs
 
 
 def _expand(names: list[str] | str, keyword: str, everything) -> list[str]:

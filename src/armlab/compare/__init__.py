@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+import re
 import sys
 import warnings
 from collections.abc import Callable, Sequence
@@ -97,6 +98,32 @@ def _scenario(item: Any):
     if hasattr(item, "to_run") and hasattr(item, "sim_config"):
         return item
     raise ParameterError(f"a scenario must be a name or a Scenario, got {item!r}")
+
+
+def figure_stem(name: str) -> str:
+    """The file name stem of scenario ``name``'s overlay figure: characters other than
+    letters, digits, ``.``, ``_`` and ``-`` become ``_`` (a ``/`` would name a folder)."""
+    return re.sub(r"[^A-Za-z0-9._-]", "_", name).strip(".") or "scenario"
+
+
+def check_scenario_names(scenarios: list, sources: list[str] | None = None) -> None:
+    """Refuse two scenarios of one comparison with the same ``name``, or with names that
+    give the same figure file: the rows, ranks, figures and page sections are keyed on it.
+
+    ``sources`` (what the user gave for each, e.g. the file) name them in the error.
+    """
+    src = sources if sources is not None else [s.name for s in scenarios]
+    seen: dict[str, str] = {}
+    for sc, given in zip(scenarios, src, strict=True):
+        for key in (sc.name, "file:" + figure_stem(sc.name)):
+            if key in seen:
+                raise ParameterError(
+                    f"scenario name `{sc.name}` of {given} is that of {seen[key]} too"
+                    + ("" if key == sc.name else " once made a file name")
+                    + ": compare keys rows, ranks and figures on `name`; give each scenario "
+                    "a name of its own"
+                )
+            seen[key] = given
 
 
 def run_one(scenario, controller: str) -> tuple[dict[str, Any], Any]:
@@ -212,7 +239,9 @@ def run_comparison(
         raise ParameterError(
             f"unknown controller `{unknown[0]}`; available: {', '.join(available())}"
         )
-    scs = [_scenario(s) for s in _expand(scenarios, "thesis", THESIS_SET)]
+    given = _expand(scenarios, "thesis", THESIS_SET)
+    scs = [_scenario(s) for s in given]
+    check_scenario_names(scs, [g if isinstance(g, str) else f"scenario {g.name!r}" for g in given])
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any]] = []
@@ -236,7 +265,7 @@ def run_comparison(
         if plots and results:
             from armlab.plots.compare import plot_overlay
 
-            png = out / f"{sc.name}.png"
+            png = out / f"{figure_stem(sc.name)}.png"
             atomic_write(png, lambda p, r=results, s=sc: plot_overlay(r, s.name, p))
             figures[sc.name] = png.name
         if on_results is not None:
