@@ -141,8 +141,13 @@ def test_schema_errors_name_the_key(tmp_path, snippet, words):
         # an unknown base scenario
         (('base = "thesis_dist3"', 'base = "thesis_dist9"'), ["`base`", "thesis_dist9"]),
         (('base = "thesis_dist3"', 'base = "missing.toml"'), ["`base`", "missing.toml"]),
+        # a map axis that is not an input column (a typo), or not a number per run
+        (('map = ["plant.m1", "amplitude"]', 'map = ["plant.m1", "amplitud"]'),
+         ["summary.map[1]", "'amplitud'", "did you mean 'amplitude'"]),
+        (('map = ["plant.m1", "amplitude"]', 'map = ["controller.K", "amplitude"]'),
+         ["summary.map[0]", "'controller.K'", "vector", "allowed: 'plant.m1', 'amplitude'"]),
     ],
-)
+)  # fmt: skip
 def test_errors_against_the_base_scenario_before_any_run(tmp_path, change, words):
     old, new = change
     assert old in SMALL

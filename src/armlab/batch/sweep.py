@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from armlab.batch.build import Built, RunBuilder, section
-from armlab.batch.study import DRAW_BLOCK, RandomVar, Study, load_study
+from armlab.batch.study import DRAW_BLOCK, RandomVar, Study, did_you_mean, load_study
 from armlab.errors import ArmlabError, ScenarioError
 from armlab.files import atomic_write
 from armlab.sim.status import FINISHED, STATUS_TEXT
@@ -238,6 +238,26 @@ def _load_base(study: Study, study_dir: Path):
         raise ScenarioError(f"`base`: cannot load scenario {base!r}: {e}") from None
 
 
+def _check_map(study: Study, columns, src: str) -> None:
+    """``[summary] map`` names two numeric scalar input columns (else the pages would fall
+    back to other columns without a word)."""
+    if study.summary.map is None:
+        return
+    kinds = {col.name: col.kind for col, _ in columns}
+    entries = [e.column for _, e in study.entries()]
+    scalar = [c for c in entries if kinds.get(c) in ("int", "float")]
+    for k, name in enumerate(study.summary.map):
+        if name in scalar:
+            continue
+        why = (f"its values are {kinds[name]}s, not numbers" if name in kinds
+               else "it is not an input column of this study")  # fmt: skip
+        raise ScenarioError(
+            f"{src}: `summary.map[{k}]`: {name!r} cannot be an axis of the map: {why}; "
+            f"allowed: {', '.join(map(repr, scalar)) or 'none (no numeric input)'}"
+            + did_you_mean(name, scalar)
+        )
+
+
 def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") -> Plan:
     """Check a study against its base scenario and plan its runs.
 
@@ -286,6 +306,7 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
         columns=_input_columns(study),
         varies_sim=any(section(p) == "sim" for _, e in study.entries() for p in e.paths),
     )
+    _check_map(study, plan.columns, src)
     plan.digest = study.digest(
         {"base": plan.base_dict, "version": plan.version, "format": FORMAT, "block": DRAW_BLOCK}
     )
@@ -297,7 +318,6 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
 
 def _check_controller_names(study: Study, src: str) -> None:
     """Controller names in `overrides` and grid values are registered (with a hint)."""
-    from armlab.batch.study import did_you_mean
     from armlab.control import available
 
     names = list(available())
