@@ -103,3 +103,17 @@ def test_short_repr_of_each_kind():
     assert c == make_controller("smc") and sc == load_scenario("thesis_fast")  # == kept
     with pytest.raises(ValueError, match="kind"):
         short_repr(c, "nope")
+
+
+@pytest.mark.parametrize(("switch", "bands"), [("sign", 0), ("sat", 2)])
+def test_boundary_layer_drawn_only_where_the_switch_has_one(switch, bands):
+    import armlab
+    from armlab.html.simulate import simulate_figures
+
+    sc = armlab.load_scenario("thesis_slow_sat").with_overrides(
+        {"sim.t_final": 0.2, "sim.transient": 0.1, "controller.switch": switch}
+    )
+    fig = simulate_figures(sc.simulate())["sliding"]
+    names = [t.name for t in fig.data]
+    assert sum("boundary layer" in n for n in names) == bands, names
+    assert ("boundary layer" in fig.layout.title.text) == (bands > 0)

@@ -5,7 +5,8 @@ Figures, each a Plotly graph with units on its axes:
 * ``angles`` -- joint angles against the reference (deg), one panel per joint;
 * ``error`` -- the tracking errors ``e = q_ref - q`` (deg);
 * ``torque`` -- the applied torque and its switching / robust part (N m);
-* ``sliding`` -- the sliding variables with the boundary layer ``|s| <= phi`` drawn (rad/s);
+* ``sliding`` -- the sliding variables with the boundary layer ``|s| <= phi`` drawn (rad/s;
+  no layer for the ideal ``sign`` switch);
 * ``disturbance`` -- the applied disturbance and the controller's estimate (N m);
 * ``phase`` -- the phase portrait ``s`` against ``sdot`` (rad/s, rad/s^2);
 * ``arm`` -- the arm drawn from the plant's link lengths (m), animated with a time
@@ -141,11 +142,11 @@ def simulate_figures(result: SimulationResult) -> dict[str, Any]:
     figs["torque"] = f
 
     phi = np.asarray(result.info.get("boundary", [np.nan, np.nan]), dtype=float)
+    if result.info.get("controller", {}).get("switch") == "sign":
+        phi = np.full(2, np.nan)  # the ideal switch has no boundary layer (phi: a metric's)
     if _has(result.s):
-        f = _two_panels(
-            "Sliding variable s = edot + lambda e and the boundary layer",
-            ("s1 (rad/s)", "s2 (rad/s)"),
-        )
+        layer = " and the boundary layer" if np.isfinite(phi).any() else ""
+        f = _two_panels(f"Sliding variable s{layer}", ("s1 (rad/s)", "s2 (rad/s)"))
         t0, t1 = (float(t[0]), float(t[-1])) if t.size else (0.0, 1.0)
         for j in range(2):
             if np.isfinite(phi[j]):
