@@ -117,3 +117,15 @@ def test_boundary_layer_drawn_only_where_the_switch_has_one(switch, bands):
     names = [t.name for t in fig.data]
     assert sum("boundary layer" in n for n in names) == bands, names
     assert ("boundary layer" in fig.layout.title.text) == (bands > 0)
+
+
+def test_simulate_page_says_the_series_are_thinned():
+    import armlab
+    from armlab.html.simulate import simulate_page
+
+    sc = armlab.load_scenario("thesis_slow_sat").with_overrides(
+        {"sim.t_final": 0.2, "sim.transient": 0.1}
+    )
+    assert "one control sample in" not in simulate_page(sc.simulate())
+    page = simulate_page(sc.simulate(record_every=4), data_file="timeseries.csv")
+    assert "hold one control sample in 4 of the run" in page

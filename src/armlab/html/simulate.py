@@ -339,6 +339,19 @@ def arm_figure(result: SimulationResult, frames: int = ARM_FRAMES) -> go.Figure:
     return fig
 
 
+def _thinning_note(info: dict[str, Any], data_file: str) -> str:
+    """The sentence saying that the recorded series (and ``data_file``) hold every k-th
+    control sample of the run, when they do (``record_every`` > 1); else ``""``."""
+    k = int(info.get("record_every", 1) or 1)
+    if k <= 1:
+        return ""
+    return (
+        f"The recorded series (drawn here, and in {data_file}) hold one control sample in "
+        f"{k} of the run (--every / sim.record_every; --every 1 records all of them); the "
+        "metrics use every sample. "
+    )
+
+
 def _metric_rows(result: SimulationResult) -> list[dict[str, Any]]:
     from armlab.metrics import METRIC_UNITS
 
@@ -392,7 +405,8 @@ def simulate_page(
         f'<p>Status: <span class="{status}">{esc(result.status)}</span> '
         f"&mdash; {esc(result.message)}</p>",
         f"<p>Controller <code>{esc(kind)}</code>; files: {links}</p>",
-        f'<p class="note">{envelope_note(result.t.size, MAX_POINTS, data_file)} The phase '
+        f'<p class="note">{_thinning_note(info, data_file)}'
+        f"{envelope_note(result.t.size, MAX_POINTS, data_file)} The phase "
         "portrait draws every k-th sample of the same series; the arm has "
         f"{min(ARM_FRAMES, result.t.size)} frames.</p>",
         "<h2>Metrics</h2>",
