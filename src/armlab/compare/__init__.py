@@ -259,9 +259,11 @@ def run_comparison(
             del res
             gc.collect()
             if progress:
-                err = np.nanmean([row["rms_error_after_1"], row["rms_error_after_2"]])
-                print(f"[{k}/{n_total}] {sc.name} / {name}: {row['status']}, "
-                      f"RMS error after transient {err:.3g} rad", file=sys.stderr)  # fmt: skip
+                e = np.array([row["rms_error_after_1"], row["rms_error_after_2"]], float)
+                err = (f", RMS error after transient {np.nanmean(e):.3g} rad"
+                       if np.isfinite(e).any() else "")  # fmt: skip
+                print(f"[{k}/{n_total}] {sc.name} / {name}: {row['status']}{err}",
+                      file=sys.stderr)  # fmt: skip
         if plots and results:
             from armlab.plots.compare import plot_overlay
 
