@@ -188,6 +188,8 @@ def _map(plan, df, summary: dict[str, Any], out: Path):
         fig.update_xaxes(title_text=_label(plan, axes[0]))
         fig.update_yaxes(title_text=_label(plan, axes[1]))
         return fig
+    # a scatter draws each run: nothing is aggregated
+    fig.update_layout(title={"text": f"Robustness map: {rank} ({unit}) of each run"})
     x = df[axes[0]].to_numpy(float)
     y = df[axes[1]].to_numpy(float) if len(axes) > 1 else np.nan_to_num(v, nan=np.nan)
     step = max(1, -(-int((~failed).sum()) // MAX_SCATTER))
