@@ -129,3 +129,13 @@ def test_simulate_page_says_the_series_are_thinned():
     assert "one control sample in" not in simulate_page(sc.simulate())
     page = simulate_page(sc.simulate(record_every=4), data_file="timeseries.csv")
     assert "hold one control sample in 4 of the run" in page
+
+
+def test_scenario_summary_gives_the_gains_units():
+    import armlab
+    from armlab.control import controller_class
+    from armlab.html.notebook import scenario_html
+
+    html = scenario_html(armlab.load_scenario("thesis_dist2"))
+    for name in ("K", "lam", "phi"):
+        assert f"{controller_class('smc').params[name].unit}," in html.split(f"{name} = ")[1]

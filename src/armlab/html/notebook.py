@@ -246,6 +246,18 @@ def controller_html(ctrl: Controller) -> str:
     return _box(f"controller <code>{esc(ctrl.name)}</code> ({esc(type(ctrl).__name__)})", *parts)
 
 
+def _unit_of(controller: str, param: str) -> str:
+    """`` unit`` of a controller's parameter as it follows its value (``""`` if none)."""
+    from armlab.control import controller_class
+
+    try:
+        spec = controller_class(controller).params.get(param)
+    except Exception:  # noqa: BLE001 - an unregistered type: its page names it anyway
+        return ""
+    unit = getattr(spec, "unit", "") or ""
+    return f" {esc(unit)}" if unit and unit != "1" else ""
+
+
 def scenario_html(sc: Scenario) -> str:
     """The notebook summary of a :class:`~armlab.scenarios.Scenario`."""
     plant = sc.plant.model_dump()
@@ -256,7 +268,8 @@ def scenario_html(sc: Scenario) -> str:
     parts = [
         f"<p>{esc(sc.description)}</p>" if sc.description else "",
         f"<p>controller <code>{esc(sc.controller.type)}</code> "
-        + ", ".join(f"{esc(k)} = {esc(_fmt(v))}" for k, v in sc.controller.params.items())
+        + ", ".join(f"{esc(k)} = {esc(_fmt(v))}{_unit_of(sc.controller.type, k)}"
+                    for k, v in sc.controller.params.items())  # fmt: skip
         + f"; seed {sc.seed}</p>",
         f"<p>reference: {esc(ref)}</p>",
         f"<p>disturbance: {esc(dist or 'none')}</p>",
