@@ -101,8 +101,8 @@ def test_worst_runs_replay_alone(reference_sweep):
     errs = [max(r["max_error_after_1"], r["max_error_after_2"]) for r in rows]
     assert s["worst"][0]["index"] == int(np.argmax(errs))
     for w in s["worst"]:
-        path = Path(w["scenario"])
-        assert w["replay"].startswith(f"armlab simulate {path}")
+        path = out / w["scenario"]  # the paths are from the sweep folder
+        assert w["replay"].startswith(f"armlab simulate {w['scenario']} --out worst/")
         sc = load_scenario(path)
         res = simulate_batch([sc.to_run()], sc.sim_config(), warn=False)
         row = rows[w["index"]]

@@ -234,11 +234,11 @@ def test_sweep_page(swept, opened):
     cells = o.page.evaluate("() => document.getElementById('map').data[0].customdata")
     flat = [c for row in cells for c in row if c]
     assert len(flat) == 6  # 3 masses x 2 amplitudes
-    assert all("replay: armlab simulate" in c for c in flat)
+    assert all("replay (from the sweep folder): armlab simulate" in c for c in flat)
     assert sum(c.count("run ") for c in flat) >= summary["n_runs"]
     for c in flat:
         toml = re.search(r"armlab simulate (\S+\.toml)", c).group(1)
-        assert Path(toml).is_file()
+        assert (swept / toml).is_file()
 
 
 def test_tune_page(tuned, opened):

@@ -14,7 +14,7 @@ bound).  :func:`write_summary` writes into the sweep folder
   Wilson intervals;
 * ``histograms.png``: histograms of the key metrics;
 * ``worst/run_NNNNN.toml``: the realised scenario of each worst run, which
-  ``armlab simulate worst/run_NNNNN.toml --out ...`` replays alone.
+  ``armlab simulate worst/run_NNNNN.toml --out ...`` (from the sweep folder) replays alone.
 
 The figures are drawn by :mod:`armlab.plots.sweep` (matplotlib's object API, no pyplot,
 no display needed); this module only prepares their data.
@@ -231,8 +231,9 @@ def _worst(plan, df, rank: str, rank_v: np.ndarray, out: Path) -> list[dict[str,
             )
             sc = sc.model_copy(update={"name": f"{sc.name}_{name}", "description": desc})
             path.write_text(sc.to_toml(), encoding="utf-8")
-            entry["scenario"] = str(path)
-            entry["replay"] = f"armlab simulate {path} --out {folder / name}"
+            # paths from the sweep folder, so that a copied folder still replays
+            entry["scenario"] = f"worst/{name}.toml"
+            entry["replay"] = f"armlab simulate worst/{name}.toml --out worst/{name}"
         rows.append(entry)
     return rows
 
@@ -386,7 +387,7 @@ def _markdown(s: dict[str, Any], plan) -> str:
     lines += ["", f"## Worst runs (by {s['rank_metric']}; failed runs first)", ""]
     if s["worst"]:
         lines += [
-            "| run | status | passed | value | inputs | replay |",
+            "| run | status | passed | value | inputs | replay (from this folder) |",
             "|---|---|---|---|---|---|",
         ]
         for w in s["worst"]:

@@ -104,7 +104,8 @@ def _replay(plan, out: Path, index: int, worst: dict[int, str]) -> str:
         from armlab.files import atomic_text
 
         atomic_text(path, sc.to_toml())
-    return f"armlab simulate {path} --out {folder / f'run_{index:05d}'}"
+    name = f"run_{index:05d}"  # paths from the sweep folder (a copied folder replays)
+    return f"armlab simulate replay/{name}.toml --out replay/{name}"
 
 
 def _map(plan, df, summary: dict[str, Any], out: Path):
@@ -169,7 +170,7 @@ def _map(plan, df, summary: dict[str, Any], out: Path):
                 f"{agg} {rank} = {z[b, a]:.4g} {unit}; {m.size} runs, {n_bad} not finished",
                 "runs: " + "; ".join(runs) + more,
                 f"worst: run {int(index[w])}",
-                f"replay: {cmd}",
+                f"replay (from the sweep folder): {cmd}",
             ]
             text[b, a] = "<br>".join(esc(x) for x in lines)
             detail[b, a] = "\n".join(lines)
@@ -209,7 +210,8 @@ def _map(plan, df, summary: dict[str, Any], out: Path):
         status = df["status"].to_numpy()
     lines = [
         f"run {int(i)}: {rank} = {val:.4g} {unit}, {s}"
-        + (f"<br>replay: {esc(worst[int(i)])}" if int(i) in worst else "")
+        + (f"<br>replay (from the sweep folder): {esc(worst[int(i)])}" if int(i) in worst
+           else "")
         for i, val, s in zip(index, v, status, strict=True)
     ]
     fig.add_trace(
