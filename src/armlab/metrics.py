@@ -31,6 +31,7 @@ from armlab.errors import ParameterError
 
 __all__ = [
     "CHATTER_METRICS",
+    "CHATTER_WORK_BYTES",
     "METRIC_UNITS",
     "chattering",
     "chattering_batch",
@@ -73,6 +74,12 @@ METRIC_UNITS: dict[str, str] = {
 #: The keys of :data:`METRIC_UNITS` computed from a recorded trajectory only (the loop
 #: does not accumulate them): :func:`chattering`.
 CHATTER_METRICS = ("s_chatter_pp", "q_chatter_pp", "chatter_frequency", "chatter_power")
+
+#: Bytes per sample of its window that :func:`chattering` allocates at its peak, stated
+#: with a margin: 32 float64 (``tracemalloc`` measured 133 to 173 bytes at 2e4 to 2e5
+#: samples: the windowed copies, the error, the padded forward-backward filter and the
+#: Welch segments).  The single run's memory check counts it (:func:`armlab.simulate`).
+CHATTER_WORK_BYTES = 256
 
 #: Order of the Butterworth high-pass used by :func:`hf_torque_share`.
 HF_FILTER_ORDER = 4
@@ -639,36 +646,46 @@ def chattering(
     s: np.ndarray,
     t_from: float = 0.0,
     f_cut: float = CHATTER_F_CUT,
+    q_ref: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """The steady-state chattering metrics of one recorded run (:data:`CHATTER_METRICS`).
 
-    They need the trajectory (``record_every = 1``, or a stride whose Nyquist frequency
+    They need the trajectory (every control sample, or a stride whose Nyquist frequency
     lies above the chattering): the loop does not accumulate them.
+    :func:`armlab.simulate` records every sample in memory for them and fills
+    ``result.metrics`` whatever its ``record_every``.
 
     Parameters
     ----------
     t : ndarray, shape (n,)
         Sample times, s.
     q : ndarray, shape (n, 2)
-        Joint angles, rad (the error ``e = q_ref - q`` gives the same numbers when the
-        reference has no content above ``f_cut``).
+        Joint angles, rad.
     s : ndarray, shape (n, 2)
         Sliding variable, rad/s (all-NaN for controllers without one).
     t_from : float
         Start of the steady-state window, s (the scenario's ``sim.transient``).
     f_cut : float
         Cut-off frequency between motion and chattering, Hz.
+    q_ref : ndarray, shape (n, 2), optional
+        The reference angles at ``t``, rad.  With it the angle's chattering is that of the
+        tracking error ``q - q_ref`` (as :func:`chattering_batch` with ``q_ref``, and the
+        single run of :func:`armlab.simulate`): the filter's edge transient of a large
+        slow motion (about ``5e-8`` of its acceleration in rad/s^2, in rad, at the window's
+        ends) then does not count.  Without it, that of ``q``.
 
     Returns
     -------
     dict of str to ndarray, shape (2,)
         ``s_chatter_pp`` (rad/s, :func:`peak_to_peak` of ``s``), ``q_chatter_pp`` (rad, of
-        ``q``), ``chatter_frequency`` (Hz, :func:`dominant_frequency` of ``s``) and
-        ``chatter_power`` ((rad/s)^2, :func:`chattering_index` of ``s``).
+        ``q - q_ref``, or ``q``), ``chatter_frequency`` (Hz, :func:`dominant_frequency` of
+        ``s``) and ``chatter_power`` ((rad/s)^2, :func:`chattering_index` of ``s``).
     """
     t, dt = _time(t)
     q = _joint("q", q, t.size)
     s = _joint("s", s, t.size)
+    if q_ref is not None:
+        q = q - _joint("q_ref", q_ref, t.size)
     m = _window(t, dt, t_from)
     out = {k: np.full(2, np.nan) for k in CHATTER_METRICS}
     if m.sum() < 2:

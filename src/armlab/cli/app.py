@@ -162,12 +162,14 @@ def metrics_document(result) -> dict[str, Any]:
 
     info = result.info
     values = dict(result.metrics)
-    if info.get("record_every", 1) == 1 and result.t.size >= 2:
-        # the chattering metrics need the trajectory (every sample): armlab.metrics
-        from armlab.metrics import chattering
-
-        ch = chattering(result.t, result.q, result.s, info.get("transient", 5.0))
-        values.update({k: v if result.success else v * float("nan") for k, v in ch.items()})
+    note = ("NaN values are written as null; *_after and the chattering metrics use "
+            "t >= transient; metrics use every control sample (record_every thins the time "
+            "series only) and are null when the run did not finish; the chattering metrics "
+            "(s_chatter_pp, q_chatter_pp, chatter_frequency, chatter_power) are computed "
+            "after the run from every control sample, the angle's from the tracking error "
+            "q - q_ref")  # fmt: skip
+    if info.get("chatter_note"):
+        note += "; " + info["chatter_note"]
     return _json_safe(
         {
             "scenario": info.get("scenario"),
@@ -182,11 +184,7 @@ def metrics_document(result) -> dict[str, Any]:
                 for k in ("t_final", "dt", "control_rate", "transient", "seed", "record_every")
                 if k in info
             },
-            "note": "NaN values are written as null; *_after metrics use t >= transient; "
-            "metrics use every control sample (record_every thins the time series only) "
-            "and are null when the run did not finish; the chattering metrics (s_chatter_pp, "
-            "q_chatter_pp, chatter_frequency, chatter_power) come from the recorded "
-            "trajectory and are present only with record_every = 1",
+            "note": note,
         }
     )
 
@@ -219,7 +217,7 @@ def _metrics_table(result) -> None:
 
     rows = []
     for k in ("rms_error", "max_error_after", "peak_torque", "torque_variation", "hf_share",
-              "reaching_time"):  # fmt: skip
+              "reaching_time", "s_chatter_pp", "q_chatter_pp", "chatter_frequency"):  # fmt: skip
         if k in result.metrics:
             v = result.metrics[k]
             rows.append({"metric": k, "joint 1": f"{v[0]:.4g}", "joint 2": f"{v[1]:.4g}",
@@ -342,8 +340,8 @@ METRIC_TEXT: dict[str, str] = {
     "torque_variation": "total variation of the torque per second (chattering)",
     "hf_share": "share of the torque power above 10 Hz",
     "reaching_time": "time after which |s| <= phi holds for the rest of the run",
-    "s_chatter_pp": "peak-to-peak of s above 10 Hz after the transient (record_every = 1)",
-    "q_chatter_pp": "peak-to-peak of the angle above 10 Hz after the transient",
+    "s_chatter_pp": "peak-to-peak of s above 10 Hz after the transient",
+    "q_chatter_pp": "peak-to-peak of the tracking error above 10 Hz after the transient",
     "chatter_frequency": "dominant frequency of s above 10 Hz (Welch spectrum)",
     "chatter_power": "mean square of s above 10 Hz (Perez-Ventura & Fridman 2019)",
 }
@@ -454,6 +452,8 @@ def simulate_cmd(
     if not quiet and result.success:
         _metrics_table(result)
     typer.echo(f"wrote {', '.join(f.name for f in files)} to {out}")
+    if result.info.get("chatter_note"):
+        _err(f"warning: {sc.name}: {result.info['chatter_note']} (metrics.json: null)")
     if not result.success:
         last = f"t = {result.t[-1]:g} s" if result.t.size else "no sample"
         _err(f"error: {sc.name}: simulation {result.message}; the files hold the run up to "

@@ -60,6 +60,9 @@ KEY_METRICS = (
     "torque_variation",
     "hf_share",
     "reaching_time",
+    "s_chatter_pp",
+    "q_chatter_pp",
+    "chatter_frequency",
 )
 
 _STYLE = (

@@ -396,7 +396,9 @@ def simulate_page(
         "portrait draws every k-th sample of the same series; the arm has "
         f"{min(ARM_FRAMES, result.t.size)} frames.</p>",
         "<h2>Metrics</h2>",
-        '<p class="note">Computed in the loop from every control sample (metrics.json).</p>',
+        '<p class="note">From every control sample (metrics.json): accumulated in the loop, '
+        "the chattering metrics (s_chatter_pp ... chatter_power) computed after the run."
+        "</p>",
         table(
             _metric_rows(result),
             ["metric", "joint 1", "joint 2", "unit"],

@@ -20,12 +20,14 @@ import numpy as np
 from armlab.control.base import Controller
 from armlab.disturbance import NONE, Disturbance, NonFiniteDisturbance, compile_disturbances
 from armlab.errors import ParameterError, SamplingWarning, SimulationError
+from armlab.metrics import CHATTER_METRICS
 from armlab.model import TwoLinkArm
 from armlab.model.dynamics import plant_rows
 from armlab.model.unmodelled import OFF, Unmodelled, check_friction, loop_rows
 from armlab.sim import loop as L
 from armlab.sim import status as S
-from armlab.sim.budget import check_budget, estimate_bytes
+from armlab.sim.budget import check_budget, estimate_bytes, human
+from armlab.sim.budget import memory_limit as _budget
 from armlab.sim.kernels import kernel as _kernel
 from armlab.sim.result import SimulationResult
 from armlab.trajectory.reference import Reference
@@ -555,8 +557,9 @@ def _check_reference(rf: Reference, table: np.ndarray, t: np.ndarray, prefix: st
     )
 
 
-def _check_size(runs: Sequence[Run], config: SimConfig, n_rec: int, limit: Any) -> None:
-    """Estimate the time-indexed arrays of a group and stop before allocating them."""
+def _need(runs: Sequence[Run], config: SimConfig, n_rec: int) -> tuple[float, str]:
+    """Bytes of the time-indexed arrays of a group recording ``n_rec`` samples per run,
+    and the settings that set them (for messages)."""
     n_steps = config.n_ctrl * config.n_sub
     n_refs = len({id(r.reference) for r in runs})
     n_tables = len({id(r.disturbance) for r in runs if r.disturbance.has_tables()})
@@ -565,16 +568,45 @@ def _check_size(runs: Sequence[Run], config: SimConfig, n_rec: int, limit: Any) 
     need = estimate_bytes(config.n_ctrl + 1, len(runs), n_references=n_refs,
                           n_tables=n_tables, n_half=2 * n_steps + 1, n_rec=n_rec,
                           n_rec_fields=fields)  # fmt: skip
+    what = (f"a run of `sim.t_final` = {config.t_final:g} s at `sim.dt` = {config.dt:g} s "
+            f"and `sim.control_rate` = {config.control_rate:g} Hz ({config.n_ctrl + 1:.4g} "
+            f"samples, {n_steps:.4g} RK4 steps, {len(runs)} run(s), {n_rec:.4g} recorded "
+            f"samples each)")  # fmt: skip
+    return need, what
+
+
+def _check_size(runs: Sequence[Run], config: SimConfig, n_rec: int, limit: Any) -> None:
+    """Estimate the time-indexed arrays of a group and stop before allocating them."""
+    need, what = _need(runs, config, n_rec)
     check_budget(
-        need, limit,
-        what=(f"a run of `sim.t_final` = {config.t_final:g} s at `sim.dt` = {config.dt:g} s "
-              f"and `sim.control_rate` = {config.control_rate:g} Hz ({config.n_ctrl + 1:.4g} "
-              f"samples, {n_steps:.4g} RK4 steps, {len(runs)} run(s), {n_rec:.4g} recorded "
-              f"samples each)"),
+        need, limit, what=what,
         fix=("shorten `sim.t_final`, lengthen `sim.dt` / lower `sim.control_rate` where the "
              "accuracy allows, record fewer samples (`sim.record_every`, `--every`), or raise "
              "the limit"),
     )  # fmt: skip
+
+
+def _full_recording(run: Run, config: SimConfig, limit: Any) -> str:
+    """``""`` when the single run can record every control sample and compute the
+    chattering metrics within the memory budget, else the reason it cannot (one line).
+
+    The need is the recording of every sample (:func:`_need`) plus the working arrays of
+    :func:`armlab.metrics.chattering`, :data:`armlab.metrics.CHATTER_WORK_BYTES` per
+    sample of its window.
+    """
+    from armlab.metrics import CHATTER_WORK_BYTES
+
+    n_full = config.n_ctrl + 1
+    need, _ = _need([run], config, n_full)
+    n_window = n_full - int(math.ceil(config.transient / config.period - 1e-9))
+    need += CHATTER_WORK_BYTES * max(n_window, 0)
+    budget, source = _budget(limit)
+    if need <= budget:
+        return ""
+    return (f"the chattering metrics ({', '.join(CHATTER_METRICS)}) were not computed: "
+            f"recording every control sample of this run ({n_full:.4g} samples) and "
+            f"filtering it needs about {human(need)} of memory, over the limit of "
+            f"{human(budget)} ({source}); shorten `sim.t_final` or raise the limit")
 
 
 @functools.lru_cache(maxsize=32)
@@ -729,7 +761,11 @@ def simulate(
         Extra entries for ``result.info`` (e.g. the scenario name).
     record_every : int
         Keep every ``record_every``-th control sample in the result (1: all).  The metrics
-        are accumulated in the loop on every sample whatever the stride.
+        use every sample whatever the stride: the loop accumulates most of them, and the
+        chattering metrics (:data:`armlab.metrics.CHATTER_METRICS`) come from every sample
+        recorded in memory, the result being thinned afterwards.  When that recording would
+        not fit ``memory_limit``, the run records every ``record_every``-th sample only, the
+        chattering metrics are NaN and ``result.info["chatter_note"]`` says why.
     raise_on_failure : bool
         Raise :class:`~armlab.errors.SimulationError` instead of returning a result whose
         status is not ``finished``.
@@ -762,17 +798,22 @@ def simulate(
     run = Run(plant=plant, controller=controller, reference=reference, disturbance=disturbance,
               q0=tuple(q0), qd0=tuple(qd0), seed=seed, torque_limit=tl,
               unmodelled=unmodelled)  # fmt: skip
-    out = _simulate_group([run], config, int(record_every), None, warn, [""], memory_limit)
+    stride = int(record_every)
+    # every control sample is recorded when it fits the budget, for the chattering
+    # metrics; the result is then thinned to `stride`
+    chatter_note = _full_recording(run, config, memory_limit) if stride > 1 else ""
+    out = _simulate_group([run], config, stride if chatter_note else 1, None, warn, [""],
+                          memory_limit)  # fmt: skip
     message = out.message(0)
     if raise_on_failure and out.status[0] != L.OK:
         raise SimulationError(f"simulation {message}")
-    stride = int(record_every)
-    rec = out.trajectories[:, :, 0]
-    t = out.t
+    metrics = {k: v[0].copy() for k, v in out.metrics.items()}
+    metrics.update(_chatter(out, config, chatter_note))
+    step = 1 if chatter_note else stride  # thinning still to do
+    rec, t, xrec = out.trajectories[:, ::step, 0], out.t[::step], out.measured[:, ::step, 0]
     table = out.reference_table[0, ::stride][: t.size]
-    if stride > 1:
-        table = table.copy()  # do not keep the full-rate table alive
-    xrec = out.measured[:, :, 0]
+    if stride > 1:  # copies: a strided view would keep every sample alive
+        rec, t, xrec, table = (np.ascontiguousarray(a) for a in (rec, t, xrec, table))
     if out.status[0] != L.OK:  # keep the samples before the failure (the loop went on at rest)
         keep = int(np.searchsorted(t, out.fail_time[0] - 0.5 * config.period))
         rec, t, table = rec[:, :keep], t[:keep], table[:keep]
@@ -800,6 +841,8 @@ def simulate(
         "record_every": stride,
         "boundary": [float(x) for x in controller.boundary()],
     }
+    if chatter_note:
+        meta["chatter_note"] = chatter_note
     if unmodelled.active:
         meta["unmodelled"] = unmodelled.to_dict()
     if out.status[0] != L.OK:
@@ -811,9 +854,25 @@ def simulate(
         tau=tau, tau_nominal=tau - tau_sw, tau_switching=tau_sw, s=two(10),
         disturbance=two(12), estimate=two(14),
         q_meas=xrec[0:2].T, qd_meas=xrec[2:4].T, tau_applied=xrec[4:6].T,
-        metrics={k: v[0].copy() for k, v in out.metrics.items()},
-        status=S.status_text(out.status[0]), message=message, info=meta,
+        metrics=metrics, status=S.status_text(out.status[0]), message=message, info=meta,
     )  # fmt: skip
+
+
+def _chatter(out: BatchResult, config: SimConfig, note: str) -> dict[str, np.ndarray]:
+    """The chattering metrics of the single run in ``out`` (recorded at every control
+    sample unless ``note`` says why not): :func:`armlab.metrics.chattering` of ``s`` and
+    of the tracking error ``q - q_ref`` after ``config.transient``, cut-off
+    ``config.hf_cutoff``, as the chattering study's
+    :func:`~armlab.metrics.chattering_batch` with ``q_ref``; NaN when the run did not
+    finish or ``note`` is set."""
+    from armlab.metrics import chattering
+
+    if note or out.status[0] != L.OK or out.t.size < 2:
+        return {k: np.full(2, np.nan) for k in CHATTER_METRICS}
+    rec = out.trajectories[:, :, 0]
+    q_ref = out.reference_table[0][: out.t.size, 0:2]
+    return chattering(out.t, rec[0:2].T, rec[10:12].T, config.transient, config.hf_cutoff,
+                      q_ref=q_ref)  # fmt: skip
 
 
 def _arm_dict(arm: TwoLinkArm) -> dict[str, float]:

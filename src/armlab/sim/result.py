@@ -57,8 +57,12 @@ class SimulationResult:
     tau_applied : (n, 2) N m -- the torque applied to the joint at each sample, after the
         command delay, the rate limit and the actuator; ``tau`` (the command after the
         torque limit) without them.  ``None`` in a result built by hand.
-    metrics : dict of (2,) arrays -- accumulated in the loop on every control sample (see
-        :mod:`armlab.metrics`); NaN when the run did not finish.
+    metrics : dict of (2,) arrays -- of every control sample whatever ``record_every`` (see
+        :mod:`armlab.metrics`): accumulated in the loop, and the chattering metrics
+        (``s_chatter_pp``, ``q_chatter_pp``, ``chatter_frequency``, ``chatter_power``)
+        computed after the run from every sample, the angle's from the tracking error (NaN
+        when that recording did not fit the memory budget: ``info["chatter_note"]``); NaN
+        when the run did not finish.
     status : str -- how the run ended, a text of :mod:`armlab.sim.status`: ``finished``,
         ``diverged`` (non-finite state) or ``state_limit`` (state beyond the limits).
     message : str -- one line: ``"finished: ran to t_final = 20 s"`` or the time (s) and
@@ -180,10 +184,28 @@ class SimulationResult:
         pq.write_table(table.replace_schema_metadata(meta), path)
         return path
 
-    def summary(self, transient: float = 5.0) -> dict[str, np.ndarray]:
-        """Metrics recomputed from the recorded arrays by :func:`armlab.metrics.summarize`."""
+    def summary(self, transient: float | None = None) -> dict[str, np.ndarray]:
+        """Metrics recomputed from the recorded arrays by :func:`armlab.metrics.summarize`.
+
+        Parameters
+        ----------
+        transient : float, optional
+            Start of the steady-state window of the ``*_after`` and chattering metrics, s;
+            default: the run's own ``sim.transient`` (``info["transient"]``, 5 s in a
+            result built by hand without it), the window of :attr:`metrics`.
+
+        Returns
+        -------
+        dict of str to ndarray, shape (2,)
+            Keys and units of :data:`armlab.metrics.METRIC_UNITS`; the angle's chattering is
+            that of the tracking error ``q - q_ref``.  From a result thinned by
+            ``record_every`` they are those of the kept samples only (:attr:`metrics` are
+            those of every sample).
+        """
         from armlab.metrics import summarize
 
+        if transient is None:
+            transient = float(self.info.get("transient", 5.0))
         phi = np.asarray(self.info.get("boundary", [np.nan, np.nan]), dtype=float)
         return summarize(self.t, self.error, self.tau, self.s, phi, transient=transient)
 
