@@ -603,10 +603,12 @@ def _full_recording(run: Run, config: SimConfig, limit: Any) -> str:
     budget, source = _budget(limit)
     if need <= budget:
         return ""
-    return (f"the chattering metrics ({', '.join(CHATTER_METRICS)}) were not computed: "
-            f"recording every control sample of this run ({n_full:.4g} samples) and "
-            f"filtering it needs about {human(need)} of memory, over the limit of "
-            f"{human(budget)} ({source}); shorten `sim.t_final` or raise the limit")
+    return (
+        f"the chattering metrics ({', '.join(CHATTER_METRICS)}) were not computed: "
+        f"recording every control sample of this run ({n_full:.4g} samples) and "
+        f"filtering it needs about {human(need)} of memory, over the limit of "
+        f"{human(budget)} ({source}); shorten `sim.t_final` or raise the limit"
+    )
 
 
 @functools.lru_cache(maxsize=32)
