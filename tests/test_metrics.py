@@ -245,3 +245,23 @@ def test_chattering_rejects_bad_input():
         m.chattering_batch(T_CH, np.zeros((16, 10, 2)))
     with pytest.raises(ValueError, match="`q`"):
         m.chattering(T_CH, np.zeros((5, 2)), x)
+
+
+@pytest.mark.parametrize("amp", [0.0, 1e-9])
+def test_angle_chattering_from_tracking_error_drops_the_slow_motion(amp):
+    # the thesis's slow reference (eqs. 6.1-6.2) tracked exactly, plus a 200 Hz oscillation
+    # of amplitude `amp`: the tracking error's fast part is that oscillation alone, while
+    # the angle's carries the filter's edge transient of the 0.3-0.4 rad swing
+    t = T_CH[: int(2.5 * FS_CH)]
+    ref = np.column_stack([0.2 + 0.3 * np.cos(t), 0.2 - 0.4 * np.sin(t)])
+    q = ref + amp * np.sin(2 * np.pi * 200.0 * t)[:, None]
+    s = np.zeros_like(q)
+    err = m.chattering(t, q, s, 0.5, q_ref=ref)["q_chatter_pp"]
+    ang = m.chattering(t, q, s, 0.5)["q_chatter_pp"]
+    if amp == 0.0:
+        assert np.all(err < 1e-12)
+    else:
+        np.testing.assert_allclose(err, 2 * amp, rtol=2e-3)
+    assert np.all(np.abs(ang - 2 * amp) > 10 * np.abs(err - 2 * amp))  # the edge transient
+    with pytest.raises(ValueError, match="`q_ref`"):
+        m.chattering(t, q, s, 0.5, q_ref=ref[:-1])

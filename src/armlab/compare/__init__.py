@@ -18,8 +18,9 @@ from its full-rate result, which is then dropped: only a thinned copy
 (:data:`OVERLAY_POINTS` samples) is kept for the figure, so memory does not grow with the
 number of runs.
 
-Chattering numbers (torque variation, high-frequency share) are taken after the transient,
-so that the start-up torque steps do not hide the steady behaviour.
+Chattering numbers (torque variation, high-frequency share, and the run's chattering
+amplitude, frequency and power of :data:`armlab.metrics.CHATTER_METRICS`) are taken after
+the transient, so that the start-up torque steps do not hide the steady behaviour.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ from armlab.control import available, make_controller
 from armlab.control.tuning_rule import rule_params
 from armlab.errors import ParameterError, SamplingWarning
 from armlab.files import atomic_write
+from armlab.metrics import CHATTER_METRICS
 
 if TYPE_CHECKING:  # pragma: no cover
     from armlab.control import Controller
@@ -67,6 +69,11 @@ COLUMNS: dict[str, str] = {
     "hf_share_after": "1",
     "hold_qd_rms": "rad/s",
     "hold_error_band": "rad",
+    # the single run's chattering metrics after the transient (armlab.metrics.chattering)
+    "s_chatter_pp": "rad/s",
+    "q_chatter_pp": "rad",
+    "chatter_frequency": "Hz",
+    "chatter_power": "rad^2/s^2",
 }
 
 
@@ -141,6 +148,7 @@ def _metrics(res, transient: float) -> dict[str, Any]:
         "max_error": m["max_error"],
         "peak_torque": m["peak_torque"],
         "control_energy": m["control_energy"],
+        **{k: m[k] for k in CHATTER_METRICS},
     }
     ch = mx.windowed_chattering(res.t, res.tau, t0)
     out["torque_variation_after"] = ch["torque_variation"]

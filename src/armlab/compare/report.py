@@ -107,7 +107,8 @@ def write_markdown(df, names: list[str], scenarios: list, figures: dict[str, str
         if sc.name in figures:
             out += [f"![{sc.name}]({figures[sc.name]})", ""]
         head = ["rank", "controller", "RMS e after (rad)", "max e after (rad)", "max e (rad)",
-                "peak tau (N m)", "energy", "TV after (N m/s)", "hf after"]  # fmt: skip
+                "peak tau (N m)", "energy", "TV after (N m/s)", "hf after",
+                "s p-p after (rad/s)", "chatter f (Hz)"]  # fmt: skip
         if hold:
             head += ["hold qd RMS (rad/s)", "hold e band (rad)", "holds still"]
         out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -118,7 +119,8 @@ def write_markdown(df, names: list[str], scenarios: list, figures: dict[str, str
             else:
                 cells += [_pair(r, k) for k in ("rms_error_after", "max_error_after",
                           "max_error", "peak_torque", "control_energy",
-                          "torque_variation_after", "hf_share_after")]  # fmt: skip
+                          "torque_variation_after", "hf_share_after", "s_chatter_pp",
+                          "chatter_frequency")]  # fmt: skip
                 if hold:
                     cells += [_pair(r, "hold_qd_rms"), _pair(r, "hold_error_band"),
                               "yes" if r["holds_still"] else "**no**"]  # fmt: skip

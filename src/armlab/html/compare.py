@@ -237,6 +237,8 @@ _RANK_COLS = {
     "peak_torque": "peak tau (N m)",
     "torque_variation_after": "TV after (N m/s)",
     "hf_share_after": "hf after (1)",
+    "s_chatter_pp": "s p-p after (rad/s)",
+    "chatter_frequency": "chatter f (Hz)",
 }
 
 
