@@ -281,3 +281,13 @@ def test_default_output_of_a_thesis_run_is_thinned(tmp_path):
     assert len(df) == n_ctrl // stride + 1 <= DEFAULT_MAX_ROWS
     assert df["t"].iloc[-1] == pytest.approx(20.0)
     assert (out / "timeseries.csv").stat().st_size < 20e6
+    # the chattering metrics of every sample, whatever the stride (i11 item 2)
+    from armlab.metrics import CHATTER_METRICS, METRIC_UNITS
+
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["settings"]["record_every"] == stride > 1
+    for name in CHATTER_METRICS:
+        assert all(v is not None and v > 0 for v in doc["metrics"][name]), name
+        assert doc["units"][name] == METRIC_UNITS[name]
+    # the sign switch at 10 kHz chatters far above what a 1 kHz series could resolve
+    assert min(doc["metrics"]["chatter_frequency"]) > 0.5 / (stride * 1e-4)

@@ -127,7 +127,7 @@ def test_batch_members_equal_single_runs():
         one = simulate(r.plant, r.controller, r.reference, r.disturbance, q0=r.q0,
                        seed=r.seed, config=SHORT)  # fmt: skip
         np.testing.assert_allclose(batch.trajectories[0:2, :, k].T, one.q, rtol=0, atol=1e-12)
-        for name in one.metrics:
+        for name in batch.metrics:  # the loop's; the single run adds its chattering metrics
             np.testing.assert_allclose(batch.metrics[name][k], one.metrics[name], rtol=0,
                                        atol=1e-12)  # fmt: skip
 
