@@ -54,7 +54,9 @@ class SimConfig:
     transient : float
         Start (s) of the window of the ``*_after`` metrics.
     hf_cutoff : float
-        Cut-off (Hz) of the high-pass filter of the ``hf_share`` chattering metric.
+        Cut-off (Hz) of the high-pass filter of the ``hf_share`` chattering metric, and of
+        the one that separates chattering from motion in the single run's chattering
+        metrics (:func:`armlab.metrics.chattering`).
     q_limit, qd_limit : float
         A state beyond these (rad, rad/s) counts as diverged.
     """
