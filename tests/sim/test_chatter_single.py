@@ -113,5 +113,8 @@ def test_chattering_metrics_are_null_with_a_note_when_the_recording_does_not_fit
     assert "not computed" in note and "memory_limit" in note and "s_chatter_pp" in note
     doc = metrics_document(res)
     assert note in doc["note"] and doc["metrics"]["q_chatter_pp"] == [None, None]
-    # every sample recorded anyway: the metrics whatever the limit says about the stride
-    assert "chatter_note" not in scenario.simulate(warn=False, memory_limit=limit).info
+    # every sample asked for: recorded (it fits), but the filter's work does not
+    every = scenario.simulate(warn=False, memory_limit=limit)
+    assert every.t.size == n and "chatter_note" in every.info
+    assert np.isnan(every.metrics["chatter_frequency"]).all()
+    assert "chatter_note" not in scenario.simulate(warn=False, memory_limit=2 * limit).info

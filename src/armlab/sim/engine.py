@@ -803,9 +803,9 @@ def simulate(
               q0=tuple(q0), qd0=tuple(qd0), seed=seed, torque_limit=tl,
               unmodelled=unmodelled)  # fmt: skip
     stride = int(record_every)
-    # every control sample is recorded when it fits the budget, for the chattering
-    # metrics; the result is then thinned to `stride`
-    chatter_note = _full_recording(run, config, memory_limit) if stride > 1 else ""
+    # every control sample is recorded when it and the filter's work fit the budget, for
+    # the chattering metrics; the result is then thinned to `stride`
+    chatter_note = _full_recording(run, config, memory_limit)
     out = _simulate_group([run], config, stride if chatter_note else 1, None, warn, [""],
                           memory_limit)  # fmt: skip
     message = out.message(0)
