@@ -406,3 +406,28 @@ def test_a_sweep_may_vary_controller_type_and_sim_settings(tmp_path):
         assert res.metrics["iae"][0, 0] == table.column("iae_1")[i].as_py()
         tv = table.column("torque_variation_2")[i].as_py()
         assert res.metrics["torque_variation"][0, 1] == tv
+
+
+def test_chattering_metrics_in_every_row(tmp_path, reference_sweep):
+    """With ``chattering = true`` every row has the four chattering metrics, equal to those
+    of the run simulated alone (``Scenario.simulate``, which computes them from every
+    sample); a study without it has no such columns and may not name them."""
+    from armlab.metrics import CHATTER_METRICS
+    from armlab.scenarios import ScenarioError
+
+    text = SMALL.replace('"sim.t_final" = 0.5', '"sim.t_final" = 1.5').replace(
+        'name = "small"', 'name = "small"\nchattering = true'
+    )
+    table = read_rows(run_sweep(write_study(tmp_path, text), tmp_path / "out", progress=False))
+    plan = make_plan(*load_study(tmp_path / "study.toml"), tmp_path / "study.toml")
+    rows = table.to_pylist()
+    for i in (0, 7):
+        alone = plan.scenario(i).simulate().metrics
+        for m in CHATTER_METRICS:
+            for j in (1, 2):
+                assert rows[i][f"{m}_{j}"] == pytest.approx(alone[m][j - 1], rel=1e-9, abs=1e-15)
+    assert all(np.isfinite(r["s_chatter_pp_1"]) for r in rows if r["status"] == "finished")
+    assert "s_chatter_pp_1" not in reference_sweep[2].column_names
+    with pytest.raises(ScenarioError, match="chattering = true"):
+        load_study(write_study(tmp_path, SMALL.replace("max_error_after = 0.05",
+                                                       "s_chatter_pp = 0.5")))  # fmt: skip

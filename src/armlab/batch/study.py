@@ -63,10 +63,14 @@ METRIC_NAMES = (
     "reaching_time",
 )
 
+#: The chattering metrics (:data:`armlab.metrics.CHATTER_METRICS`), columns of the result
+#: table of a study with ``chattering = true``.
+CHATTER_NAMES = ("s_chatter_pp", "q_chatter_pp", "chatter_frequency", "chatter_power")
+
 #: Column names of the result table that are not inputs.
 RESERVED_COLUMNS = frozenset(
     {"index", "status", "fail_time", "passed", "success", "error"}
-    | {f"{m}_{j}" for m in METRIC_NAMES for j in (1, 2)}
+    | {f"{m}_{j}" for m in (*METRIC_NAMES, *CHATTER_NAMES) for j in (1, 2)}
 )
 
 DISTRIBUTIONS = ("uniform", "normal", "log-uniform", "integers")
@@ -340,11 +344,13 @@ def did_you_mean(word: str, choices: Sequence[str]) -> str:
 
 def check_metric_name(m: str) -> str:
     base = m[:-2] if m.endswith(("_1", "_2")) else m
-    if base not in METRIC_NAMES:
-        hint = did_you_mean(m, [*METRIC_NAMES, *(f"{x}_{j}" for x in METRIC_NAMES for j in (1, 2))])
+    names = (*METRIC_NAMES, *CHATTER_NAMES)
+    if base not in names:
+        hint = did_you_mean(m, [*names, *(f"{x}_{j}" for x in names for j in (1, 2))])
         raise ValueError(
-            f"unknown metric {m!r}{hint}; allowed: {', '.join(METRIC_NAMES)} (max over "
-            f"joints), or one of them with _1 / _2 for one joint"
+            f"unknown metric {m!r}{hint}; allowed: {', '.join(names)} (max over "
+            f"joints; the last four with `chattering = true`), or one of them with _1 / _2 "
+            f"for one joint"
         )
     return m
 
@@ -374,6 +380,12 @@ class Study(_Model):
         "below its bound (on every joint, or on the joint named by _1 / _2)",
     )
     summary: SummaryOptions = Field(default_factory=SummaryOptions)
+    chattering: bool = Field(
+        False,
+        description="also compute the chattering metrics of every run (s_chatter_pp, "
+        "q_chatter_pp, chatter_frequency, chatter_power); a chunk then records every control "
+        "sample of its runs in memory",
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> Study:
@@ -381,6 +393,16 @@ class Study(_Model):
             check_metric_name(m)
             if not math.isfinite(bound):
                 raise ValueError(f"`success.{m}` must be a finite bound, got {bound}")
+        if not self.chattering:
+            named = [("success", m) for m in self.success]
+            named += [("summary.metric", self.summary.metric)] if self.summary.metric else []
+            named += [("summary.histograms", m) for m in self.summary.histograms]
+            for where, m in named:
+                if (m[:-2] if m.endswith(("_1", "_2")) else m) in CHATTER_NAMES:
+                    raise ValueError(
+                        f"`{where}` names {m!r}, a chattering metric: set `chattering = true` "
+                        "(the study's rows have those only then)"
+                    )
         seen: dict[str, str] = {}
         columns: dict[str, str] = {}
         for where, entry in self.entries():

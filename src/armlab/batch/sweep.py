@@ -20,6 +20,7 @@ A row depends only on the study and its run index, so all three give the same ta
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import time
@@ -138,10 +139,13 @@ def _input_columns(study: Study) -> list[tuple[Column, str]]:
     return out
 
 
-def _metric_columns() -> list[str]:
+def _metric_columns(chattering: bool = False) -> list[str]:
+    """The metric columns of a result table (``chattering``: with the chattering metrics)."""
+    from armlab.batch.study import CHATTER_NAMES
     from armlab.sim.engine import METRICS
 
-    return [f"{m}_{j}" for m in METRICS for j in (1, 2)]
+    names = (*METRICS, *CHATTER_NAMES) if chattering else METRICS
+    return [f"{m}_{j}" for m in names for j in (1, 2)]
 
 
 # --------------------------------------------------------------------------- plan
@@ -307,6 +311,11 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
         varies_sim=any(section(p) == "sim" for _, e in study.entries() for p in e.paths),
     )
     _check_map(study, plan.columns, src)
+    if study.chattering and plan.varies_sim:
+        raise ScenarioError(
+            f"{src}: `chattering = true` needs runs that share their time settings, but the "
+            "study varies a `sim` key; sweep those in separate studies"
+        )
     plan.digest = study.digest(
         {"base": plan.base_dict, "version": plan.version, "format": FORMAT, "block": DRAW_BLOCK}
     )
@@ -356,9 +365,32 @@ def _simulate(plan: Plan, runs: list, configs: list, threads: int | None):
     from armlab.sim import simulate_batch
 
     config = plan.config() if plan.shared_config else configs
+    chattering = plan.study.chattering
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the sampling warning is given once, by the plan
-        return simulate_batch(runs, config, threads=threads, warn=False)
+        res = simulate_batch(runs, config, threads=threads, warn=False,
+                             record_stride=1 if chattering else 0)  # fmt: skip
+    return _with_chattering(res, config) if chattering else res
+
+
+def _with_chattering(res, config):
+    """``res`` (recorded at every control sample) with the chattering metrics of every run
+    in its metrics and without the recording: those of
+    :func:`armlab.metrics.chattering_batch`, the angle's from the tracking error (as the
+    single run and the chattering study)."""
+    from armlab.metrics import chattering_batch
+
+    ref = None
+    if res.reference_table is not None and res.reference_table.shape[1] == res.t.size:
+        ref = res.reference_table[res.reference_index][:, :, 0:2].transpose(1, 2, 0)
+    ch = chattering_batch(res.t, res.trajectories, config.transient, config.hf_cutoff,
+                          q_ref=ref)  # fmt: skip
+    done = (res.status == 0)[:, None]
+    metrics = {**res.metrics, **{k: np.where(done, v, np.nan) for k, v in ch.items()}}
+    n = res.status.size  # the recording goes (as with record_stride = 0)
+    return dataclasses.replace(res, metrics=metrics, t=np.empty(0),
+                               trajectories=np.empty((res.trajectories.shape[0], 0, n)),
+                               measured=np.empty((res.measured.shape[0], 0, n)))  # fmt: skip
 
 
 def status_texts(codes: np.ndarray) -> np.ndarray:
@@ -406,7 +438,7 @@ def _table(plan: Plan, start: int, stop: int, built: Built, result, offset: int 
     cols["seed"] = pa.array(built.seeds)
     status = np.full(n, INVALID, dtype=object)
     fail_time = np.full(n, np.nan)
-    metrics = {m: np.full(n, np.nan) for m in _metric_columns()}
+    metrics = {m: np.full(n, np.nan) for m in _metric_columns(plan.study.chattering)}
     if built.pos.size:
         p = built.pos
         sl = slice(offset, offset + p.size)
