@@ -22,6 +22,7 @@ from numba.core.types.function_type import WrapperAddressProtocol
 from armlab.control.base import Controller
 from armlab.errors import ParameterError
 from armlab.gym import kernel as K
+from armlab.gym.checks import count_or_none, number, pair
 from armlab.model.unmodelled import (
     U_ALPHA,
     U_DIFF,
@@ -128,7 +129,10 @@ def column(i: np.ndarray | int) -> tuple:
 
 @dataclass(frozen=True)
 class Rewards:
-    """Reward weights (``docs/gym.md``).
+    """Reward weights (``docs/gym.md``, *Reward*).
+
+    Every weight is a finite real number >= 0 (booleans and strings are refused with a
+    :class:`~armlab.errors.ParameterError` naming the field); ``error`` is a pair of them.
 
     Parameters
     ----------
@@ -147,12 +151,19 @@ class Rewards:
     distance: float = 1.0
     fail: float = 100.0
 
+    def __post_init__(self) -> None:
+        e = pair("Rewards.error", self.error, allow_zero=True, scalar=False, unit="1/rad^2")
+        object.__setattr__(self, "error", (float(e[0]), float(e[1])))
+        for name, unit in (("action", ""), ("distance", "1/m^2"), ("fail", "per action")):
+            v = number(f"Rewards.{name}", getattr(self, name), allow_zero=True, unit=unit)
+            object.__setattr__(self, name, v)
+
     def array(self) -> np.ndarray:
+        """The weights in the kernel's order (``W_E1``, ``W_E2``, ``W_U``, ``W_D``,
+        ``W_FAIL`` of :mod:`armlab.gym.kernel`)."""
         w = np.zeros(5)
         w[K.W_E1], w[K.W_E2] = self.error
         w[K.W_U], w[K.W_D], w[K.W_FAIL] = self.action, self.distance, self.fail
-        if not np.all(np.isfinite(w)) or np.any(w < 0):
-            raise ParameterError(f"reward weights must be finite and >= 0, got {self!r}")
         return w
 
 
@@ -223,7 +234,9 @@ def env_config(sc: Scenario, physics_steps: int | None) -> SimConfig:
     if isinstance(physics_steps, bool) or not isinstance(physics_steps, int | np.integer) or (
         physics_steps < 1
     ):  # fmt: skip
-        raise ParameterError(f"`physics_steps` must be an integer >= 1, got {physics_steps!r}")
+        raise ParameterError(
+            f"`physics_steps` must be an integer >= 1 or None, got {physics_steps!r}"
+        )
     rate = 1.0 / (base.dt * int(physics_steps))
     try:
         return SimConfig(t_final=base.t_final, dt=base.dt, control_rate=rate,
@@ -277,13 +290,10 @@ class Arms:
                  rewards: Rewards, max_episode_steps: int | None) -> None:  # fmt: skip
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
             raise ParameterError(f"`num_envs` must be an integer >= 1, got {n!r}")
-        if max_episode_steps is not None and (
-            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int)
-            or max_episode_steps < 1
-        ):  # fmt: skip
-            raise ParameterError(
-                f"`max_episode_steps` must be an integer >= 1 or None, got {max_episode_steps!r}"
-            )
+        max_episode_steps = count_or_none("max_episode_steps", max_episode_steps)
+        if tau_max is not None:
+            tau_max = pair("tau_max", tau_max, allow_zero=False, scalar=True,
+                           unit="N m per unit action")  # fmt: skip
         if not isinstance(rewards, Rewards):
             raise ParameterError(f"`rewards` must be an armlab.gym.Rewards, got {rewards!r}")
         self.n = int(n)
@@ -323,12 +333,10 @@ class Arms:
         sens = sensor_rows(upar)
         X = new_extended(self.n, upar, xflags)
         lim = np.asarray(run.torque_limit, dtype=float)
-        scale = self._tau_max_arg
+        scale = self._tau_max_arg  # checked in __init__: None or a (2,) array > 0
         if scale is None:
             scale = lim if np.all(np.isfinite(lim)) else DEFAULT_TAU_MAX
         scale = np.broadcast_to(np.asarray(scale, dtype=float), (2,)).copy()
-        if not (np.all(np.isfinite(scale)) and np.all(scale > 0)):
-            raise ParameterError(f"`tau_max` must be finite and > 0 (N m), got {scale!r}")
         if ctrl is None and np.all(np.isinf(lim)):
             lim = scale.copy()  # the action alone: |tau| <= tau_max
         x0 = np.array([*run.q0, *run.qd0], dtype=float)

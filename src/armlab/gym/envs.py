@@ -14,9 +14,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from armlab.errors import ParameterError
 from armlab.gym import kernel as K
 from armlab.gym.arms import Arms, Rewards
+from armlab.gym.checks import as_actions, check_finite, check_options, check_render_mode, check_seed
 
 #: Default scenario of ArmTrack: the thesis case of figs. 6.4-6.6 (slow reference, sat).
 TRACK_SCENARIO = "thesis_slow_sat"
@@ -42,19 +42,6 @@ def observation_space() -> spaces.Box:
 def action_space() -> spaces.Box:
     """Box of the 2 actions: torque of joint 1, 2 over ``tau_max``, in [-1, 1]."""
     return spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-
-
-def check_render_mode(mode: Any, allowed: list[str]) -> None:
-    if mode is not None and mode not in allowed:
-        raise ParameterError(f"`render_mode` must be None or one of {allowed}, got {mode!r}")
-
-
-def check_options(options: dict[str, Any] | None, allowed: tuple[str, ...]) -> dict[str, Any]:
-    options = dict(options or {})
-    for key in options:
-        if key not in allowed:
-            raise ParameterError(f"unknown reset option `{key}`; allowed: {', '.join(allowed)}")
-    return options
 
 
 class _ArmEnv(gym.Env):
@@ -112,7 +99,7 @@ class _ArmEnv(gym.Env):
         first.  The episode's disturbance seed (and ArmReach target) is drawn from
         ``self.np_random``, seeded by ``seed``.
         """
-        super().reset(seed=seed)
+        super().reset(seed=check_seed("seed", seed))
         opts = check_options(options, ("scenario",))
         if "scenario" in opts:
             self._arms.set_scenario(opts["scenario"])
@@ -124,12 +111,13 @@ class _ArmEnv(gym.Env):
         return obs[0], self._info()
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
-        """Apply ``action`` (in [-1, 1], clipped) for one action period."""
+        """Apply ``action`` for one action period: 2 finite numbers, each clipped to
+        [-1, 1]; a non-finite entry (nan, inf) or another shape raises
+        :class:`~armlab.errors.ParameterError`."""
         if self._needs_reset:
             raise gym.error.ResetNeeded("call reset() before step() (and after an episode ends)")
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (2,):
-            raise ParameterError(f"`action` must have shape (2,), got shape {a.shape}")
+        a = as_actions("action", action, (2,))
+        check_finite("action", a)
         obs, rew, term, trunc = self._arms.call(a, np.zeros(1, dtype=np.bool_), do_step=True)
         self._needs_reset = bool(term[0] or trunc[0])
         return obs[0], float(rew[0]), bool(term[0]), bool(trunc[0]), self._info()

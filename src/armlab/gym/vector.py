@@ -15,6 +15,7 @@ environment reset with ``seed = s`` draws what a single environment reset with
 
 from __future__ import annotations
 
+from numbers import Integral
 from typing import Any, ClassVar
 
 import numpy as np
@@ -24,6 +25,13 @@ from gymnasium.vector.utils import batch_space
 from armlab.errors import ParameterError
 from armlab.gym import kernel as K
 from armlab.gym.arms import Arms, Rewards
+from armlab.gym.checks import (
+    as_actions,
+    check_finite,
+    check_options,
+    check_render_mode,
+    check_seed,
+)  # fmt: skip
 from armlab.gym.envs import (
     _OBS_REACH,
     _OBS_TRACK,
@@ -31,8 +39,6 @@ from armlab.gym.envs import (
     RENDER_FPS,
     TRACK_SCENARIO,
     action_space,
-    check_options,
-    check_render_mode,
     observation_space,
 )  # fmt: skip
 
@@ -97,23 +103,25 @@ class ArmVectorEnv(VectorEnv):
         if mask is None:
             mask = np.ones(n, dtype=np.bool_)
         elif not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (n,)):
-            raise ParameterError(f"`options['reset_mask']` must be a bool array of shape ({n},)")
+            raise ParameterError(
+                f"`options['reset_mask']` must be a numpy bool array of shape ({n},), got {mask!r}"
+            )
         if "scenario" in opts:
             if not mask.all():
                 raise ParameterError("`options['scenario']` resets every arm: drop `reset_mask`")
             self._arms.set_scenario(opts["scenario"])
-        if seed is None:
-            seeds: list[int | None] = [None] * n
-        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
-            seeds = [int(seed) + i for i in range(n)]
-        elif isinstance(seed, list | tuple) and len(seed) == n:
-            seeds = list(seed)
+        if isinstance(seed, list | tuple) and len(seed) == n:
+            seeds: list[int | None] = [check_seed(f"seed[{i}]", s) for i, s in enumerate(seed)]
+        elif seed is None or (isinstance(seed, Integral) and not isinstance(seed, bool | np.bool_)):
+            first = check_seed("seed", seed)
+            seeds = [None] * n if first is None else [first + i for i in range(n)]
+            if first is not None:
+                super().reset(seed=first)
         else:
             raise ParameterError(
-                f"`seed` must be None, an int or a list of {n} seeds, got {seed!r}"
+                f"`seed` must be None, an integer >= 0 or a list of {n} seeds (None or "
+                f"integers >= 0), got {seed!r}"
             )
-        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
-            super().reset(seed=int(seed))
         self._arms.seed_arms(seeds, mask)
         self._arms.new_episodes(mask)
         obs, _, _, _ = self._arms.call(None, mask, do_step=False)
@@ -122,15 +130,18 @@ class ArmVectorEnv(VectorEnv):
         return obs, {}
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
-        """One action period for every arm (next-step autoreset of the arms that ended)."""
+        """One action period for every arm (next-step autoreset of the arms that ended).
+
+        ``actions``: (N, 2) finite numbers, each clipped to [-1, 1]; a non-finite entry
+        (nan, inf) of an arm whose action is used raises
+        :class:`~armlab.errors.ParameterError` naming the arms (those reset by this step
+        ignore their action and are not checked).
+        """
         if not self._started:
             raise ParameterError("call reset() before step()")
-        a = np.asarray(actions)
-        if a.shape != (self.num_envs, 2):
-            raise ParameterError(
-                f"`actions` must have shape ({self.num_envs}, 2), got shape {a.shape}"
-            )
+        a = as_actions("actions", actions, (self.num_envs, 2))
         reset = self._autoreset
+        check_finite("actions", a, ignored=reset)
         if reset.any():
             self._arms.new_episodes(reset)
         obs, rew, term, trunc = self._arms.call(a, reset, do_step=True)
