@@ -27,6 +27,8 @@ The learning curve goes to ``<out>/learning_curve.png``.
 from __future__ import annotations
 
 import argparse
+import math
+import sys
 import time
 from pathlib import Path
 
@@ -34,12 +36,75 @@ import gymnasium as gym
 import numpy as np
 
 import armlab.gym  # noqa: F401  (registers the ids)
+from armlab.errors import ArmlabError
 from armlab.scenarios import load_scenario
 
 #: Scale of each observation entry (``ArmTrackEnv.OBS_NAMES``): cos, sin, rad/s, rad,
 #: rad/s, rad (the error, ~0.01 rad under SMC).
 OBS_SCALE = np.array([1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0.01, 0.01])
 TAU_MAX = 20.0  # N m per unit action
+#: RK4 steps of the scenario's dt per action (the environments' default).
+PHYSICS_STEPS = 10
+
+
+def elite_size(population: int) -> int:
+    """Members kept per iteration: the best fifth, at least 2."""
+    return max(2, population // 5)
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one line on bad input: ``learn_residual.py: error: ...``, exit 2."""
+
+    def error(self, message: str):
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        raise SystemExit(2)
+
+
+def at_least(low: int):
+    """argparse ``type=``: an integer >= ``low``."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {text!r}") from None
+        if v < low:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {v}")
+        return v
+
+    return parse
+
+
+def positive_seconds(text: str) -> float:
+    """argparse ``type=``: a finite number of seconds > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds > 0, got {text!r}")
+    return v
+
+
+def check_args(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """What the ``type=`` functions cannot see alone, before any work: the elite must be
+    smaller than the population, the episode a whole number of actions, ``--out`` a
+    folder (made here)."""
+    if elite_size(args.population) >= args.population:
+        p.error(f"argument --population: must be >= 3 so that the elite (the best fifth, at "
+                f"least 2) is smaller than the population, got {args.population}")  # fmt: skip
+    try:
+        # the environment without its controller: checks the time settings, compiles nothing
+        armlab.gym.ArmTrackVectorEnv(1, scenario(args.t_final, random_part=True),
+                                     physics_steps=PHYSICS_STEPS, tau_max=TAU_MAX)  # fmt: skip
+    except ArmlabError as exc:
+        p.error(f"argument --t-final: {args.t_final:g} s: {exc}")
+    if args.out.exists() and not args.out.is_dir():
+        p.error(f"argument --out: {str(args.out)!r} exists and is not a folder")
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        p.error(f"argument --out: cannot make folder {str(args.out)!r}: {exc.strerror}")
 
 
 def scenario(t_final: float, random_part: bool):
@@ -86,7 +151,8 @@ def rollout(envs, thetas: np.ndarray, group: int, seed) -> tuple[np.ndarray, np.
 
 def make(n: int, sc):
     return gym.make_vec("armlab/ArmTrack-v0", num_envs=n, vectorization_mode="vector_entry_point",
-                        scenario=sc, residual="smc", tau_max=TAU_MAX)  # fmt: skip
+                        scenario=sc, residual="smc", tau_max=TAU_MAX,
+                        physics_steps=PHYSICS_STEPS)  # fmt: skip
 
 
 def plot_curve(history: list[dict], path: Path) -> None:
@@ -114,18 +180,25 @@ def plot_curve(history: list[dict], path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--iterations", type=int, default=30)
-    p.add_argument("--population", type=int, default=32)
-    p.add_argument("--envs-per-member", type=int, default=4)
-    p.add_argument("--t-final", type=float, default=10.0, help="episode length (s)")
-    p.add_argument("--eval-seeds", type=int, default=32)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", type=Path, default=Path("results/learn_residual"))
+    p = Parser(prog="learn_residual.py", description=__doc__.splitlines()[0])
+    p.add_argument("--iterations", type=at_least(1), default=30, help="CEM iterations (>= 1)")
+    p.add_argument("--population", type=at_least(1), default=32,
+                   help="policies per iteration (>= 3: the elite, its best fifth but at least "
+                        "2, must be smaller)")  # fmt: skip
+    p.add_argument("--envs-per-member", type=at_least(1), default=4,
+                   help="arms (episodes) per policy (>= 1)")  # fmt: skip
+    p.add_argument("--t-final", type=positive_seconds, default=10.0,
+                   help="episode length (s, > 0, a whole number of 1 ms actions)")  # fmt: skip
+    p.add_argument("--eval-seeds", type=at_least(1), default=32,
+                   help="held-out seeds of the evaluation (>= 1)")  # fmt: skip
+    p.add_argument("--seed", type=at_least(0), default=0, help="seed of the CEM draws (>= 0)")
+    p.add_argument("--out", type=Path, default=Path("results/learn_residual"),
+                   help="folder of the learning curve (made if missing)")  # fmt: skip
     args = p.parse_args(argv)
+    check_args(p, args)
     rng = np.random.default_rng(args.seed)
     pop, group = args.population, args.envs_per_member
-    n_elite = max(2, pop // 5)
+    n_elite = elite_size(pop)
     train = make(pop * group, scenario(args.t_final, random_part=True))
     shape = (2, OBS_SCALE.size + 1)
     mean, std = np.zeros(shape), np.full(shape, 0.5)
@@ -174,7 +247,6 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"  {label:<24} SMC alone {a[0]:.3e} {a[1]:.3e} | SMC + residual "
               f"{b[0]:.3e} {b[1]:.3e} | cut {cut:.0f} % (norm over joints)")  # fmt: skip
         out[f"{key}_cut_percent"] = cut
-    args.out.mkdir(parents=True, exist_ok=True)
     png = args.out / "learning_curve.png"
     plot_curve(history, png)
     print(f"learning curve: {png}")

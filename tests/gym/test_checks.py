@@ -179,3 +179,12 @@ def test_vector_env_ignores_the_action_of_an_arm_it_autoresets_even_if_not_finit
     assert not rew.any() and not (term | trunc).any()
     with pytest.raises(ParameterError, match="at 4 env"):
         envs.step(nan)  # now it would be used
+
+
+def test_an_episode_over_the_memory_budget_is_refused_before_allocating(monkeypatch):
+    monkeypatch.setenv("ARMLAB_MEMORY_LIMIT", "1MB")
+    long = load_scenario("thesis_slow_sat").with_overrides({"sim.t_final": 100.0})
+    # 100,001 action instants x 7 float64 (time and reference) = 5.6 MB > 1 MB
+    with pytest.raises(ParameterError, match=r"`sim.t_final` = 100 s .* needs about 5.6 MB"):
+        ArmTrackEnv(long)
+    assert ArmTrackEnv(long, max_episode_steps=1000).episode_steps == 1000  # 56 kB

@@ -249,6 +249,24 @@ def env_config(sc: Scenario, physics_steps: int | None) -> SimConfig:
         ) from None
 
 
+def check_tables(sc: Scenario, config: SimConfig, n_ctrl: int, n: int, tables: bool) -> None:
+    """Stop before allocating an episode's time-indexed arrays over the memory budget
+    (:mod:`armlab.sim.budget`): the reference at the ``n_ctrl + 1`` action instants and,
+    with ``tables``, the disturbance table on the half-step grid."""
+    from armlab.sim.budget import check_budget, estimate_bytes
+
+    n_steps = n_ctrl * config.n_sub
+    need = estimate_bytes(n_ctrl + 1, n, n_references=1, n_tables=int(tables),
+                          n_half=2 * n_steps + 1, n_rec=0)  # fmt: skip
+    check_budget(
+        need, None,
+        what=(f"an episode of scenario `{sc.name}`, `sim.t_final` = {config.t_final:g} s at "
+              f"{config.period:g} s per action ({n_ctrl + 1:.4g} action instants, "
+              f"{n_steps:.4g} RK4 steps)"),
+        fix="shorten `sim.t_final`, cut the episode with `max_episode_steps`, or raise the limit",
+    )  # fmt: skip
+
+
 def resolve_controller(residual: Any, sc: Scenario) -> Controller | None:
     """The controller of residual mode: ``None`` / ``False`` for none, ``True`` for the
     scenario's, a registered name (the scenario's controller if it is of that type,
@@ -323,6 +341,7 @@ class Arms:
         n_ctrl = config.n_ctrl
         if self._max_steps is not None:
             n_ctrl = min(n_ctrl, self._max_steps)
+        check_tables(sc, config, n_ctrl, self.n, run.disturbance.has_tables())
         t = np.arange(n_ctrl + 1) * config.period
         qr, qdr, qddr = run.reference.evaluate(t)
         ref = np.ascontiguousarray(np.concatenate([qr, qdr, qddr], axis=1), dtype=np.float64)
