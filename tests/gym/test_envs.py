@@ -296,3 +296,22 @@ def test_reach_in_residual_mode_the_smc_brings_the_tip_to_the_target():
     assert tr and not te and start > 0.1
     assert np.hypot(*obs[10:12]) < 0.01 * start  # the set-point is the target's angles
     assert r == pytest.approx(-1.0 * float(obs[10] ** 2 + obs[11] ** 2), rel=1e-3)
+
+
+def test_reach_residual_controller_starts_from_the_target_it_tracks_not_the_scenarios_reference():
+    """The integral SMC's sigma = s - s(0) + z is 0 at t = 0 whatever the initial error
+    (control/integral_smc.py): so its s(0) must be that of the set-point the law tracks in
+    ArmReach, the target's joint angles, for every episode (the scenario's reference,
+    0.2 + 0.3 cos t, ..., is not the law's)."""
+    from armlab.gym import kernel as K
+
+    env = ArmReachEnv(residual="integral_smc", max_episode_steps=3)
+    for seed in (5, 6):
+        env.reset(seed=seed)
+        W = env.unwrapped._arms.WS[0]
+        q_t = W[K._E_QT : K._E_QT + 2, 0].copy()  # the law's set-point this episode
+        env.step(np.zeros(2))  # the law ran once, at t = 0
+        sigma0 = W[K._OUT + 2 : K._OUT + 4, 0]  # the law's sliding variable (loop rows)
+        s0 = np.asarray(env.controller.lam) * (q_t - env.scenario.to_run().q0)  # qd0 = 0
+        assert np.abs(s0).max() > 0.1  # a real initial error
+        np.testing.assert_allclose(sigma0, 0.0, atol=1e-12)

@@ -386,6 +386,7 @@ class Arms:
         self.scenario = sc
         self.config = config
         self.controller = ctrl
+        self.x0 = x0
         self.plant = run.plant
         self.tau_scale = scale
         self.tau_limit = lim
@@ -433,6 +434,21 @@ class Arms:
             self.WS[b, K._E_QT + 1, c] = qt[:, 1]
             self.WS[b, K._E_TGT, c] = tip[:, 0]
             self.WS[b, K._E_TGT + 1, c] = tip[:, 1]
+            if self.controller is not None:
+                self._reach_controller_states(b, c, qt)
+
+    def _reach_controller_states(self, b: np.ndarray, c: np.ndarray, qt: np.ndarray) -> None:
+        """ArmReach in residual mode: each new episode's initial controller state from the
+        reference the law tracks, the set-point ``(q_t, 0, 0)`` of its target (not the
+        scenario's reference, which ArmReach does not use), e.g. the integral SMC's
+        ``s(0)``, so that its ``sigma(0) = 0``.  One call of ``initial_state`` per arm
+        starting an episode (about 20 us for the integral SMC, 0.4 us for the SMC)."""
+        ctrl = self.controller
+        q0, qd0 = self.x0[:2], self.x0[2:]
+        for k in range(qt.shape[0]):
+            ref0 = np.array([qt[k, 0], qt[k, 1], 0.0, 0.0, 0.0, 0.0])
+            state = np.asarray(ctrl.initial_state(q0, qd0, ref0), dtype=float)
+            self.WS[b[k], K._E_CS0 : K._E_CS0 + state.size, c[k]] = state
 
     # ---- the compiled call ------------------------------------------------------------
     def call(self, actions: np.ndarray | None, reset: np.ndarray, do_step: bool) -> tuple:
