@@ -20,10 +20,13 @@ on this machine, for N = 1, 64, 1024, 16384 arms of ``armlab/ArmTrack-v0``
   sign, and the sensor) against the plain scenario, at the largest N, timed alternately;
 * armlab's own loop (``simulate_batch``) on the same work, the bound for a step that must
   return to Python every action;
-* Gymnasium's ``Reacher-v5`` (MuJoCo) if MuJoCo is installed, else a line saying so.
+* Gymnasium's ``Reacher-v5`` (MuJoCo) if MuJoCo is installed, else a line saying so;
+* with ``--only-action-check``, only the cost of the step's input check of the actions
+  (``armlab.gym.checks``: dtype, shape, finite; one numpy pass over the batch) against the
+  whole step, at the largest N, timed alternately in this run.
 
     python benchmarks/gym.py [--sizes 1 64 1024 16384] [--seconds 1.0] [--physics-steps 10]
-                             [--only-unmodelled]
+                             [--only-unmodelled] [--only-action-check]
 """
 
 from __future__ import annotations
@@ -146,6 +149,62 @@ def batch_loop(n: int, physics_steps: int) -> float:
     return n * cfg.n_ctrl * cfg.n_sub / out.timings["loop"]
 
 
+def best_times(fns, reps: int, rounds: int) -> list[float]:
+    """Seconds per call of each of ``fns``, best of ``rounds`` alternate timings of
+    ``reps`` calls."""
+    best = [np.inf] * len(fns)
+    for _ in range(rounds):
+        for k, fn in enumerate(fns):
+            fn()
+            t0 = time.perf_counter()
+            for _ in range(reps):
+                fn()
+            best[k] = min(best[k], (time.perf_counter() - t0) / reps)
+    return best
+
+
+def single_action_check(physics_steps: int, reps: int, rounds: int = 3) -> tuple[float, float]:
+    """(seconds per action check, per step) of the single environment: the check is all
+    that ``ArmTrackEnv.step`` runs on its action before the compiled call."""
+    from armlab.gym.checks import as_actions, check_finite
+
+    env = ArmTrackEnv(SCENARIO, physics_steps=physics_steps)
+    env.reset(seed=0)
+    a = np.array([0.1, -0.1], dtype=np.float32)
+    t_check, t_step = best_times(
+        (lambda: check_finite("action", as_actions("action", a, (2,))), lambda: env.step(a)),
+        reps, rounds,
+    )  # fmt: skip
+    return t_check, t_step
+
+
+def action_check(n: int, physics_steps: int, reps: int,
+                 rounds: int = 3) -> tuple[float, float, float]:  # fmt: skip
+    """(seconds per finite check, per conversion and check, per step) at ``n`` arms, best
+    of ``rounds`` alternate timings of ``reps`` calls each.
+
+    The finite check is :func:`armlab.gym.checks.check_finite` alone, the new work of
+    ``step``; with the conversion it is everything ``step`` runs on its actions before the
+    compiled call (:func:`~armlab.gym.checks.as_actions` too, whose float32 to float64
+    copy the step made before the check existed as well), on float32 actions as a policy
+    gives them."""
+    from armlab.gym.checks import as_actions, check_finite
+
+    envs = armlab.gym.ArmTrackVectorEnv(n, SCENARIO, physics_steps=physics_steps)
+    envs.reset(seed=0)
+    a = np.random.default_rng(0).uniform(-0.2, 0.2, (n, 2)).astype(np.float32)
+    none = np.zeros(n, dtype=np.bool_)
+
+    a64 = a.astype(np.float64)
+
+    def check() -> None:
+        check_finite("actions", as_actions("actions", a, (n, 2)), ignored=none)
+
+    fns = (lambda: check_finite("actions", a64, ignored=none), check, lambda: envs.step(a))
+    t_fin, t_all, t_step = best_times(fns, reps, rounds)
+    return t_fin, t_all, t_step
+
+
 def reacher(seconds: float) -> str:
     try:
         import mujoco  # noqa: F401
@@ -175,8 +234,22 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="only the line of everything on against plain, at the largest N",
     )
+    p.add_argument("--only-action-check", action="store_true",
+                   help="only the cost of the actions' input check against the step, at the "
+                        "largest N")  # fmt: skip
     args = p.parse_args(argv)
     ps = args.physics_steps
+    if args.only_action_check:
+        n = max(args.sizes)
+        t_fin, t_all, t_step = action_check(n, ps, reps=300 if n > 1000 else 3000)
+        print(f"N={n}, float32 actions: the whole step (check included) {t_step * 1e3:.3f} ms; "
+              f"finite check {t_fin * 1e6:.1f} us (ratio to the step {t_fin / t_step:.4f}, "
+              f"{t_fin / n * 1e9:.2f} ns per arm); with the dtype and shape checks and the "
+              f"float64 conversion {t_all * 1e6:.1f} us (ratio {t_all / t_step:.4f})")  # fmt: skip
+        t_check, t_step = single_action_check(ps, reps=3000)
+        print(f"single environment: step {t_step * 1e6:.1f} us, its action's checks and "
+              f"conversion {t_check * 1e6:.2f} us (ratio {t_check / t_step:.3f})")  # fmt: skip
+        return
     if args.only_unmodelled:
         n = max(args.sizes)
         r_plain, r_ext = rates_against_plain(UNMODELLED, n, args.seconds, ps)

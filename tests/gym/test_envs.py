@@ -307,10 +307,12 @@ def test_reach_residual_controller_starts_from_the_target_it_tracks_not_the_scen
 
     env = ArmReachEnv(residual="integral_smc", max_episode_steps=3)
     for seed in (5, 6):
-        env.reset(seed=seed)
-        W = env.unwrapped._arms.WS[0]
-        q_t = W[K._E_QT : K._E_QT + 2, 0].copy()  # the law's set-point this episode
+        obs, _ = env.reset(seed=seed)
+        q_t = env.arms.set_points()[0]  # the law's set-point this episode
+        _, tip = env.arms.plant.forward_kinematics(q_t[None, :])
+        np.testing.assert_allclose(tip[0], obs[6:8], rtol=1e-6)  # the target is its tip
         env.step(np.zeros(2))  # the law ran once, at t = 0
+        W = env.arms.WS[0]
         sigma0 = W[K._OUT + 2 : K._OUT + 4, 0]  # the law's sliding variable (loop rows)
         s0 = np.asarray(env.controller.lam) * (q_t - env.scenario.to_run().q0)  # qd0 = 0
         assert np.abs(s0).max() > 0.1  # a real initial error

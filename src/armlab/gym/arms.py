@@ -535,6 +535,13 @@ class Arms:
         b, c = column(np.arange(self.n))
         return np.stack([self.WS[b, K._E_TGT + r, c] for r in range(2)], axis=1)
 
+    def set_points(self) -> np.ndarray:
+        """(n, 2): ArmReach's joint set-point (rad) of each arm's episode: the angles its
+        target was drawn from (the target is their tip), the reference of the residual
+        law (with zero rate and acceleration); not in the observation."""
+        b, c = column(np.arange(self.n))
+        return np.stack([self.WS[b, K._E_QT + r, c] for r in range(2)], axis=1)
+
     def reference(self) -> np.ndarray:
         """(n, 2): the reference angles (rad) at the current instant."""
         b, c = column(np.arange(self.n))

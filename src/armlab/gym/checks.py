@@ -9,6 +9,7 @@ one vectorised numpy pass over the whole batch (no Python per arm).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from numbers import Integral, Real
 from typing import Any
@@ -161,14 +162,18 @@ def check_finite(name: str, actions: np.ndarray, ignored: np.ndarray | None = No
 
     Notes
     -----
-    The finite case, the one that matters for speed, is one vectorised pass
-    (``np.isfinite(actions).all()``, about 20 us at 16,384 arms); only a batch with a
-    non-finite entry is looked at arm by arm (still vectorised) to name the arms.
+    A batch is checked with one vectorised pass, ``np.isfinite(actions).all()`` (18 us at
+    16,384 arms, 0.6 % of the step there; ``benchmarks/gym.py --only-action-check``); only
+    a batch with a non-finite entry is looked at again, still vectorised, to name its
+    arms.  The single environment's two entries go through :func:`math.isfinite` (0.4 us
+    against 2.3 us for the numpy call on two numbers).
     """
+    if actions.ndim == 1:
+        if not all(map(math.isfinite, actions.tolist())):
+            raise ParameterError(f"`{name}` must be {ACTION_RULE}, got {actions!r}")
+        return
     if np.isfinite(actions).all():
         return
-    if actions.ndim == 1:
-        raise ParameterError(f"`{name}` must be {ACTION_RULE}, got {actions!r}")
     bad = ~np.isfinite(actions).all(axis=1)
     if ignored is not None:
         bad &= ~ignored

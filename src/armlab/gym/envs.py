@@ -68,6 +68,13 @@ class _ArmEnv(gym.Env):
 
     # ---- properties of the loaded scenario ----
     @property
+    def arms(self) -> Arms:
+        """The one arm (:class:`~armlab.gym.arms.Arms` with N = 1: its state, torque,
+        disturbance, time, ArmReach target and set-point), as ``arms`` of the vector
+        environment."""
+        return self._arms
+
+    @property
     def scenario(self):
         """The :class:`~armlab.scenarios.Scenario` in use."""
         return self._arms.scenario
@@ -146,21 +153,27 @@ class ArmTrackEnv(_ArmEnv):
         episode), reference, initial state, ``dt``, ``t_final`` (the episode), torque
         limit.
     physics_steps : int or None
-        RK4 steps of the scenario's ``dt`` per action (default 10: the action period is
-        ``10 dt``, 1 ms for the thesis cases); None keeps the scenario's control rate.
+        RK4 steps of the scenario's ``dt`` per action, an integer >= 1 (default 10: the
+        action period is ``10 dt``, 1 ms for the thesis cases); None keeps the scenario's
+        control rate.
     residual : None, True, str or Controller
         Residual mode: the action adds to this controller's torque (True: the scenario's
         controller; a name: the scenario's controller if of that type, else that
         controller's defaults).
     tau_max : float or (float, float), optional
-        Action scale (N m per unit action); default the scenario's torque limit, else
-        50 N m.  Without a residual controller and without a scenario limit it is also the
-        actuator limit; otherwise the scenario's limit clips the total torque.
+        Action scale (N m per unit action): a finite number > 0 or a pair of them (joint
+        1, 2); default the scenario's torque limit, else 50 N m.  Without a residual
+        controller and without a scenario limit it is also the actuator limit; otherwise
+        the scenario's limit clips the total torque.
     rewards : Rewards, optional
         Reward weights (``docs/gym.md``).
     max_episode_steps : int, optional
-        Cut the episode shorter than the scenario's ``t_final``.
+        Cut the episode shorter than the scenario's ``t_final`` (an integer >= 1).
     render_mode : None or "rgb_array"
+
+    Bad values raise :class:`~armlab.errors.ParameterError` naming the argument, the
+    value and what is allowed (booleans are not numbers); ``docs/gym.md``, *Parameters
+    and input checks*.
     """
 
     OBS_NAMES = _OBS_TRACK
@@ -171,7 +184,9 @@ class ArmReachEnv(_ArmEnv):
 
     The target is the tip position of joint angles drawn uniformly (q1 in [-pi, pi],
     q2 in [-0.9 pi, 0.9 pi]) from ``np_random``; in residual mode those angles are the
-    controller's set-point.  Parameters as :class:`ArmTrackEnv` (default scenario: the
+    controller's set-point (reference ``(q_t, 0, 0)``, its initial state computed from
+    it; ``arms.set_points()``), which the observation does not hold.  The scenario's
+    reference is not used.  Parameters as :class:`ArmTrackEnv` (default scenario: the
     thesis arm without disturbance, 2 s episodes).
     """
 
