@@ -106,8 +106,8 @@ class _ArmEnv(gym.Env):
         first.  The episode's disturbance seed (and ArmReach target) is drawn from
         ``self.np_random``, seeded by ``seed``.
         """
-        super().reset(seed=check_seed("seed", seed))
         opts = check_options(options, ("scenario",))
+        super().reset(seed=check_seed("seed", seed))
         if "scenario" in opts:
             self._arms.set_scenario(opts["scenario"])
         self._arms.rngs[0] = self.np_random
