@@ -88,8 +88,8 @@ def positive_seconds(text: str) -> float:
 
 def check_args(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """What the ``type=`` functions cannot see alone, before any work: the elite must be
-    smaller than the population, the episode a whole number of actions, ``--out`` a
-    folder (made here)."""
+    smaller than the population, the episode a whole number of actions and the largest
+    environment within the memory budget, ``--out`` a folder (made here)."""
     if elite_size(args.population) >= args.population:
         p.error(f"argument --population: must be >= 3 so that the elite (the best fifth, at "
                 f"least 2) is smaller than the population, got {args.population}")  # fmt: skip
@@ -99,6 +99,13 @@ def check_args(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
                                      physics_steps=PHYSICS_STEPS, tau_max=TAU_MAX)  # fmt: skip
     except ArmlabError as exc:
         p.error(f"argument --t-final: {args.t_final:g} s: {exc}")
+    n_train, n_eval = args.population * args.envs_per_member, 2 * args.eval_seeds
+    try:  # the largest vector environment's workspace (a few hundred kB at the defaults)
+        armlab.gym.arms.check_workspace(max(n_train, n_eval))
+    except ArmlabError as exc:
+        which = ("--population x --envs-per-member" if n_train >= n_eval
+                 else "--eval-seeds (2 arms each)")  # fmt: skip
+        p.error(f"argument {which}: {exc}")
     if args.out.exists() and not args.out.is_dir():
         p.error(f"argument --out: {str(args.out)!r} exists and is not a folder")
     try:

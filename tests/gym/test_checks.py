@@ -188,3 +188,11 @@ def test_an_episode_over_the_memory_budget_is_refused_before_allocating(monkeypa
     with pytest.raises(ParameterError, match=r"`sim.t_final` = 100 s .* needs about 5.6 MB"):
         ArmTrackEnv(long)
     assert ArmTrackEnv(long, max_episode_steps=1000).episode_steps == 1000  # 56 kB
+
+
+def test_a_workspace_over_the_memory_budget_is_refused_before_allocating(monkeypatch):
+    monkeypatch.setenv("ARMLAB_MEMORY_LIMIT", "1MB")
+    # 16 blocks of 64 arms x N_ROWS x 72 float64 (1.85 MB with N_ROWS = 201) > 1 MB
+    with pytest.raises(ParameterError, match=r"`num_envs` = 1024 .* needs about 1\.\d+ MB"):
+        ArmTrackVectorEnv(1024, scenario=SHORT)
+    assert ArmTrackVectorEnv(64, scenario=SHORT).num_envs == 64  # one block, 116 kB

@@ -38,6 +38,9 @@ BAD = [
     (["--t-final", "inf"], "--t-final: must be a finite number of seconds > 0"),
     (["--t-final", "0.00015"], "must be a whole number of control periods"),
     (["--t-final", "1e9"], "needs about"),
+    (["--population", "100000000", "--envs-per-member", "100"],
+     "--population x --envs-per-member: `num_envs` = 10000000000"),
+    (["--eval-seeds", "10000000000"], "--eval-seeds (2 arms each): `num_envs` = 20000000000"),
 ]  # fmt: skip
 
 

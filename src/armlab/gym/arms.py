@@ -96,6 +96,19 @@ def run_step(args: tuple) -> None:
     entry(*args)
 
 
+def check_workspace(n: int) -> None:
+    """Stop before allocating the persistent workspace of ``n`` arms over the memory
+    budget (:mod:`armlab.sim.budget`): ``N_ROWS x 72`` float64 per block of 64 arms,
+    1.8 kB per arm."""
+    from armlab.sim.budget import check_budget
+
+    n_blocks = (n + K.BLOCK - 1) // K.BLOCK
+    check_budget(8.0 * n_blocks * K.N_ROWS * _RS, None,
+                 what=f"`num_envs` = {n} (a workspace of {K.N_ROWS} x {_RS} float64 per "
+                      f"block of {K.BLOCK} arms)",
+                 fix="use fewer arms or raise the limit")  # fmt: skip
+
+
 def new_workspace(n: int) -> np.ndarray:
     """A zeroed persistent workspace for ``n`` arms."""
     return np.zeros(((n + K.BLOCK - 1) // K.BLOCK, K.N_ROWS, _RS))
@@ -308,6 +321,7 @@ class Arms:
                  rewards: Rewards, max_episode_steps: int | None) -> None:  # fmt: skip
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
             raise ParameterError(f"`num_envs` must be an integer >= 1, got {n!r}")
+        check_workspace(int(n))
         max_episode_steps = count_or_none("max_episode_steps", max_episode_steps)
         if tau_max is not None:
             tau_max = pair("tau_max", tau_max, allow_zero=False, scalar=True,
