@@ -22,6 +22,7 @@ from numba.core.types.function_type import WrapperAddressProtocol
 from armlab.control.base import Controller
 from armlab.errors import ParameterError
 from armlab.gym import kernel as K
+from armlab.gym.checks import count_or_none, number, pair
 from armlab.model.unmodelled import (
     U_ALPHA,
     U_DIFF,
@@ -95,6 +96,19 @@ def run_step(args: tuple) -> None:
     entry(*args)
 
 
+def check_workspace(n: int) -> None:
+    """Stop before allocating the persistent workspace of ``n`` arms over the memory
+    budget (:mod:`armlab.sim.budget`): ``N_ROWS x 72`` float64 per block of 64 arms,
+    1.8 kB per arm."""
+    from armlab.sim.budget import check_budget
+
+    n_blocks = (n + K.BLOCK - 1) // K.BLOCK
+    check_budget(8.0 * n_blocks * K.N_ROWS * _RS, None,
+                 what=f"`num_envs` = {n} (a workspace of {K.N_ROWS} x {_RS} float64 per "
+                      f"block of {K.BLOCK} arms)",
+                 fix="use fewer arms or raise the limit")  # fmt: skip
+
+
 def new_workspace(n: int) -> np.ndarray:
     """A zeroed persistent workspace for ``n`` arms."""
     return np.zeros(((n + K.BLOCK - 1) // K.BLOCK, K.N_ROWS, _RS))
@@ -128,7 +142,10 @@ def column(i: np.ndarray | int) -> tuple:
 
 @dataclass(frozen=True)
 class Rewards:
-    """Reward weights (``docs/gym.md``).
+    """Reward weights (``docs/gym.md``, *Reward*).
+
+    Every weight is a finite real number >= 0 (booleans and strings are refused with a
+    :class:`~armlab.errors.ParameterError` naming the field); ``error`` is a pair of them.
 
     Parameters
     ----------
@@ -147,12 +164,19 @@ class Rewards:
     distance: float = 1.0
     fail: float = 100.0
 
+    def __post_init__(self) -> None:
+        e = pair("Rewards.error", self.error, allow_zero=True, scalar=False, unit="1/rad^2")
+        object.__setattr__(self, "error", (float(e[0]), float(e[1])))
+        for name, unit in (("action", ""), ("distance", "1/m^2"), ("fail", "per action")):
+            v = number(f"Rewards.{name}", getattr(self, name), allow_zero=True, unit=unit)
+            object.__setattr__(self, name, v)
+
     def array(self) -> np.ndarray:
+        """The weights in the kernel's order (``W_E1``, ``W_E2``, ``W_U``, ``W_D``,
+        ``W_FAIL`` of :mod:`armlab.gym.kernel`)."""
         w = np.zeros(5)
         w[K.W_E1], w[K.W_E2] = self.error
         w[K.W_U], w[K.W_D], w[K.W_FAIL] = self.action, self.distance, self.fail
-        if not np.all(np.isfinite(w)) or np.any(w < 0):
-            raise ParameterError(f"reward weights must be finite and >= 0, got {self!r}")
         return w
 
 
@@ -223,7 +247,9 @@ def env_config(sc: Scenario, physics_steps: int | None) -> SimConfig:
     if isinstance(physics_steps, bool) or not isinstance(physics_steps, int | np.integer) or (
         physics_steps < 1
     ):  # fmt: skip
-        raise ParameterError(f"`physics_steps` must be an integer >= 1, got {physics_steps!r}")
+        raise ParameterError(
+            f"`physics_steps` must be an integer >= 1 or None, got {physics_steps!r}"
+        )
     rate = 1.0 / (base.dt * int(physics_steps))
     try:
         return SimConfig(t_final=base.t_final, dt=base.dt, control_rate=rate,
@@ -234,6 +260,24 @@ def env_config(sc: Scenario, physics_steps: int | None) -> SimConfig:
             f"`physics_steps` = {physics_steps} with `sim.dt` = {base.dt:g} s of scenario "
             f"`{sc.name}`: {exc}"
         ) from None
+
+
+def check_tables(sc: Scenario, config: SimConfig, n_ctrl: int, n: int, tables: bool) -> None:
+    """Stop before allocating an episode's time-indexed arrays over the memory budget
+    (:mod:`armlab.sim.budget`): the reference at the ``n_ctrl + 1`` action instants and,
+    with ``tables``, the disturbance table on the half-step grid."""
+    from armlab.sim.budget import check_budget, estimate_bytes
+
+    n_steps = n_ctrl * config.n_sub
+    need = estimate_bytes(n_ctrl + 1, n, n_references=1, n_tables=int(tables),
+                          n_half=2 * n_steps + 1, n_rec=0)  # fmt: skip
+    check_budget(
+        need, None,
+        what=(f"an episode of scenario `{sc.name}`, `sim.t_final` = {config.t_final:g} s at "
+              f"{config.period:g} s per action ({n_ctrl + 1:.4g} action instants, "
+              f"{n_steps:.4g} RK4 steps)"),
+        fix="shorten `sim.t_final`, cut the episode with `max_episode_steps`, or raise the limit",
+    )  # fmt: skip
 
 
 def resolve_controller(residual: Any, sc: Scenario) -> Controller | None:
@@ -277,13 +321,11 @@ class Arms:
                  rewards: Rewards, max_episode_steps: int | None) -> None:  # fmt: skip
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
             raise ParameterError(f"`num_envs` must be an integer >= 1, got {n!r}")
-        if max_episode_steps is not None and (
-            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int)
-            or max_episode_steps < 1
-        ):  # fmt: skip
-            raise ParameterError(
-                f"`max_episode_steps` must be an integer >= 1 or None, got {max_episode_steps!r}"
-            )
+        check_workspace(int(n))
+        max_episode_steps = count_or_none("max_episode_steps", max_episode_steps)
+        if tau_max is not None:
+            tau_max = pair("tau_max", tau_max, allow_zero=False, scalar=True,
+                           unit="N m per unit action")  # fmt: skip
         if not isinstance(rewards, Rewards):
             raise ParameterError(f"`rewards` must be an armlab.gym.Rewards, got {rewards!r}")
         self.n = int(n)
@@ -313,6 +355,7 @@ class Arms:
         n_ctrl = config.n_ctrl
         if self._max_steps is not None:
             n_ctrl = min(n_ctrl, self._max_steps)
+        check_tables(sc, config, n_ctrl, self.n, run.disturbance.has_tables())
         t = np.arange(n_ctrl + 1) * config.period
         qr, qdr, qddr = run.reference.evaluate(t)
         ref = np.ascontiguousarray(np.concatenate([qr, qdr, qddr], axis=1), dtype=np.float64)
@@ -323,12 +366,10 @@ class Arms:
         sens = sensor_rows(upar)
         X = new_extended(self.n, upar, xflags)
         lim = np.asarray(run.torque_limit, dtype=float)
-        scale = self._tau_max_arg
+        scale = self._tau_max_arg  # checked in __init__: None or a (2,) array > 0
         if scale is None:
             scale = lim if np.all(np.isfinite(lim)) else DEFAULT_TAU_MAX
         scale = np.broadcast_to(np.asarray(scale, dtype=float), (2,)).copy()
-        if not (np.all(np.isfinite(scale)) and np.all(scale > 0)):
-            raise ParameterError(f"`tau_max` must be finite and > 0 (N m), got {scale!r}")
         if ctrl is None and np.all(np.isinf(lim)):
             lim = scale.copy()  # the action alone: |tau| <= tau_max
         x0 = np.array([*run.q0, *run.qd0], dtype=float)
@@ -359,6 +400,7 @@ class Arms:
         self.scenario = sc
         self.config = config
         self.controller = ctrl
+        self.x0 = x0
         self.plant = run.plant
         self.tau_scale = scale
         self.tau_limit = lim
@@ -406,6 +448,21 @@ class Arms:
             self.WS[b, K._E_QT + 1, c] = qt[:, 1]
             self.WS[b, K._E_TGT, c] = tip[:, 0]
             self.WS[b, K._E_TGT + 1, c] = tip[:, 1]
+            if self.controller is not None:
+                self._reach_controller_states(b, c, qt)
+
+    def _reach_controller_states(self, b: np.ndarray, c: np.ndarray, qt: np.ndarray) -> None:
+        """ArmReach in residual mode: each new episode's initial controller state from the
+        reference the law tracks, the set-point ``(q_t, 0, 0)`` of its target (not the
+        scenario's reference, which ArmReach does not use), e.g. the integral SMC's
+        ``s(0)``, so that its ``sigma(0) = 0``.  One call of ``initial_state`` per arm
+        starting an episode (about 20 us for the integral SMC, 0.4 us for the SMC)."""
+        ctrl = self.controller
+        q0, qd0 = self.x0[:2], self.x0[2:]
+        for k in range(qt.shape[0]):
+            ref0 = np.array([qt[k, 0], qt[k, 1], 0.0, 0.0, 0.0, 0.0])
+            state = np.asarray(ctrl.initial_state(q0, qd0, ref0), dtype=float)
+            self.WS[b[k], K._E_CS0 : K._E_CS0 + state.size, c[k]] = state
 
     # ---- the compiled call ------------------------------------------------------------
     def call(self, actions: np.ndarray | None, reset: np.ndarray, do_step: bool) -> tuple:
@@ -491,6 +548,13 @@ class Arms:
         """(n, 2): ArmReach target (m)."""
         b, c = column(np.arange(self.n))
         return np.stack([self.WS[b, K._E_TGT + r, c] for r in range(2)], axis=1)
+
+    def set_points(self) -> np.ndarray:
+        """(n, 2): ArmReach's joint set-point (rad) of each arm's episode: the angles its
+        target was drawn from (the target is their tip), the reference of the residual
+        law (with zero rate and acceleration); not in the observation."""
+        b, c = column(np.arange(self.n))
+        return np.stack([self.WS[b, K._E_QT + r, c] for r in range(2)], axis=1)
 
     def reference(self) -> np.ndarray:
         """(n, 2): the reference angles (rad) at the current instant."""

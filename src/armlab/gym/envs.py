@@ -14,9 +14,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from armlab.errors import ParameterError
 from armlab.gym import kernel as K
 from armlab.gym.arms import Arms, Rewards
+from armlab.gym.checks import as_actions, check_finite, check_options, check_render_mode, check_seed
 
 #: Default scenario of ArmTrack: the thesis case of figs. 6.4-6.6 (slow reference, sat).
 TRACK_SCENARIO = "thesis_slow_sat"
@@ -44,19 +44,6 @@ def action_space() -> spaces.Box:
     return spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
 
-def check_render_mode(mode: Any, allowed: list[str]) -> None:
-    if mode is not None and mode not in allowed:
-        raise ParameterError(f"`render_mode` must be None or one of {allowed}, got {mode!r}")
-
-
-def check_options(options: dict[str, Any] | None, allowed: tuple[str, ...]) -> dict[str, Any]:
-    options = dict(options or {})
-    for key in options:
-        if key not in allowed:
-            raise ParameterError(f"unknown reset option `{key}`; allowed: {', '.join(allowed)}")
-    return options
-
-
 class _ArmEnv(gym.Env):
     """One arm of a scenario on the compiled step (base of ArmTrack and ArmReach)."""
 
@@ -80,6 +67,13 @@ class _ArmEnv(gym.Env):
         self._needs_reset = True
 
     # ---- properties of the loaded scenario ----
+    @property
+    def arms(self) -> Arms:
+        """The one arm (:class:`~armlab.gym.arms.Arms` with N = 1: its state, torque,
+        disturbance, time, ArmReach target and set-point), as ``arms`` of the vector
+        environment."""
+        return self._arms
+
     @property
     def scenario(self):
         """The :class:`~armlab.scenarios.Scenario` in use."""
@@ -112,8 +106,8 @@ class _ArmEnv(gym.Env):
         first.  The episode's disturbance seed (and ArmReach target) is drawn from
         ``self.np_random``, seeded by ``seed``.
         """
-        super().reset(seed=seed)
         opts = check_options(options, ("scenario",))
+        super().reset(seed=check_seed("seed", seed))
         if "scenario" in opts:
             self._arms.set_scenario(opts["scenario"])
         self._arms.rngs[0] = self.np_random
@@ -124,12 +118,13 @@ class _ArmEnv(gym.Env):
         return obs[0], self._info()
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
-        """Apply ``action`` (in [-1, 1], clipped) for one action period."""
+        """Apply ``action`` for one action period: 2 finite numbers, each clipped to
+        [-1, 1]; a non-finite entry (nan, inf) or another shape raises
+        :class:`~armlab.errors.ParameterError`."""
         if self._needs_reset:
             raise gym.error.ResetNeeded("call reset() before step() (and after an episode ends)")
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (2,):
-            raise ParameterError(f"`action` must have shape (2,), got shape {a.shape}")
+        a = as_actions("action", action, (2,))
+        check_finite("action", a)
         obs, rew, term, trunc = self._arms.call(a, np.zeros(1, dtype=np.bool_), do_step=True)
         self._needs_reset = bool(term[0] or trunc[0])
         return obs[0], float(rew[0]), bool(term[0]), bool(trunc[0]), self._info()
@@ -158,21 +153,27 @@ class ArmTrackEnv(_ArmEnv):
         episode), reference, initial state, ``dt``, ``t_final`` (the episode), torque
         limit.
     physics_steps : int or None
-        RK4 steps of the scenario's ``dt`` per action (default 10: the action period is
-        ``10 dt``, 1 ms for the thesis cases); None keeps the scenario's control rate.
+        RK4 steps of the scenario's ``dt`` per action, an integer >= 1 (default 10: the
+        action period is ``10 dt``, 1 ms for the thesis cases); None keeps the scenario's
+        control rate.
     residual : None, True, str or Controller
         Residual mode: the action adds to this controller's torque (True: the scenario's
         controller; a name: the scenario's controller if of that type, else that
         controller's defaults).
     tau_max : float or (float, float), optional
-        Action scale (N m per unit action); default the scenario's torque limit, else
-        50 N m.  Without a residual controller and without a scenario limit it is also the
-        actuator limit; otherwise the scenario's limit clips the total torque.
+        Action scale (N m per unit action): a finite number > 0 or a pair of them (joint
+        1, 2); default the scenario's torque limit, else 50 N m.  Without a residual
+        controller and without a scenario limit it is also the actuator limit; otherwise
+        the scenario's limit clips the total torque.
     rewards : Rewards, optional
         Reward weights (``docs/gym.md``).
     max_episode_steps : int, optional
-        Cut the episode shorter than the scenario's ``t_final``.
+        Cut the episode shorter than the scenario's ``t_final`` (an integer >= 1).
     render_mode : None or "rgb_array"
+
+    Bad values raise :class:`~armlab.errors.ParameterError` naming the argument, the
+    value and what is allowed (booleans are not numbers); ``docs/gym.md``, *Parameters
+    and input checks*.
     """
 
     OBS_NAMES = _OBS_TRACK
@@ -183,7 +184,9 @@ class ArmReachEnv(_ArmEnv):
 
     The target is the tip position of joint angles drawn uniformly (q1 in [-pi, pi],
     q2 in [-0.9 pi, 0.9 pi]) from ``np_random``; in residual mode those angles are the
-    controller's set-point.  Parameters as :class:`ArmTrackEnv` (default scenario: the
+    controller's set-point (reference ``(q_t, 0, 0)``, its initial state computed from
+    it; ``arms.set_points()``), which the observation does not hold.  The scenario's
+    reference is not used.  Parameters as :class:`ArmTrackEnv` (default scenario: the
     thesis arm without disturbance, 2 s episodes).
     """
 
