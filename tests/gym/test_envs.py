@@ -317,3 +317,41 @@ def test_reach_residual_controller_starts_from_the_target_it_tracks_not_the_scen
         s0 = np.asarray(env.controller.lam) * (q_t - env.scenario.to_run().q0)  # qd0 = 0
         assert np.abs(s0).max() > 0.1  # a real initial error
         np.testing.assert_allclose(sigma0, 0.0, atol=1e-12)
+
+
+def test_residual_controller_sampled_too_slowly_warns_as_simulate_does():
+    # the base controller runs at the action rate (1 kHz here); where its gains are too
+    # high for that period the environment passes on the SamplingWarning simulate gives
+    import warnings
+
+    from armlab.errors import SamplingWarning
+
+    sc = load_scenario("thesis_dist2")
+    with pytest.warns(SamplingWarning) as env_w:
+        ArmTrackEnv(scenario=sc, residual="smc")
+    at_1khz = sc.with_overrides({"sim.control_rate": 1000.0, "sim.t_final": 0.01,
+                                 "sim.transient": 0.0})  # fmt: skip
+    with pytest.warns(SamplingWarning) as sim_w:
+        at_1khz.simulate()
+    assert str(env_w[0].message) == f"residual controller at the action rate: {sim_w[0].message}"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SamplingWarning)
+        ArmTrackEnv(scenario=sc, residual="smc", physics_steps=1)  # 10 kHz: no warning
+
+
+def test_import_without_gymnasium_says_how_to_install_it(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    # a module named gymnasium that cannot be imported stands for its absence
+    (tmp_path / "gymnasium").mkdir()
+    (tmp_path / "gymnasium" / "__init__.py").write_text(
+        "raise ModuleNotFoundError(\"No module named 'gymnasium'\", name='gymnasium')\n"
+    )
+    src = str(Path(armlab.gym.__file__).resolve().parents[2])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), src])}
+    p = subprocess.run([sys.executable, "-c", "import armlab.gym"], capture_output=True,
+                       text=True, env=env, timeout=120)  # fmt: skip
+    assert p.returncode != 0 and "pip install 'armlab[gym]'" in p.stderr, p.stderr

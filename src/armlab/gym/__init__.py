@@ -21,7 +21,14 @@ Observations, actions, rewards and units: ``docs/gym.md``.
 
 from __future__ import annotations
 
-import gymnasium as _gym
+try:
+    import gymnasium as _gym
+except ModuleNotFoundError as e:  # an optional dependency: say how to get it
+    raise ModuleNotFoundError(
+        "armlab.gym needs Gymnasium, which is not installed: pip install 'armlab[gym]' "
+        "(or pip install 'gymnasium>=1.0')",
+        name=e.name,
+    ) from e
 
 from armlab.gym.arms import Rewards
 from armlab.gym.envs import ArmReachEnv, ArmTrackEnv

@@ -12,6 +12,7 @@ for ArmReach, its target from it.  Every call returns new output arrays.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,7 @@ import numpy as np
 from numba.core.types.function_type import WrapperAddressProtocol
 
 from armlab.control.base import Controller
-from armlab.errors import ParameterError
+from armlab.errors import ParameterError, SamplingWarning
 from armlab.gym import kernel as K
 from armlab.gym.checks import count_or_none, number, pair
 from armlab.model.unmodelled import (
@@ -352,6 +353,11 @@ class Arms:
         config = env_config(sc, self._physics_steps)
         run = sc.to_run()
         ctrl = resolve_controller(self._residual_arg, sc)
+        if ctrl is not None:  # the base controller runs at the action rate: as simulate does
+            msg = ctrl.sampling_warning(config.period)
+            if msg:
+                warnings.warn(f"residual controller at the action rate: {msg}",
+                              SamplingWarning, stacklevel=3)  # fmt: skip
         n_ctrl = config.n_ctrl
         if self._max_steps is not None:
             n_ctrl = min(n_ctrl, self._max_steps)
