@@ -30,6 +30,7 @@ import numpy as np
 from armlab.analysis.plant import JointLoop
 from armlab.analysis.relay import describing_function, lprs_oscillation
 from armlab.errors import ArmlabError, ParameterError
+from armlab.model.unmodelled import MAX_DELAY
 
 __all__ = [
     "CASES",
@@ -216,7 +217,8 @@ def _rel(a: float, b: float) -> str:
 
 
 def markdown(rows: Sequence[dict[str, Any]], q0: Sequence[float] = (0.2, 0.2)) -> str:
-    """The rows of :func:`comparison_table` as a markdown table."""
+    """The rows of :func:`comparison_table` as a markdown table; a run that did not finish
+    shows its status (``state_limit`` ...) in the simulated columns instead of numbers."""
     head = (
         f"Operating point q0 = ({q0[0]:g}, {q0[1]:g}) rad; sign switch, K = (24, 19) N m, "
         "lambda = 4 1/s, 10 kHz; amplitudes are half the peak-to-peak, the simulated ones "
@@ -230,6 +232,15 @@ def markdown(rows: Sequence[dict[str, Any]], q0: Sequence[float] = (0.2, 0.2)) -
     lines = []
     for r in rows:
         d, p, s = r["df"], r["lprs"], r["sim"]
+        status = s.get("status", "finished")
+        if status != "finished":  # the simulated columns say why they are empty
+            word = f"*{status}*"
+            lines.append(
+                f"| {r['case']} | {r['joint']} | {d.frequency:.1f} | {p.frequency:.1f} | "
+                f"{word} | - | {d.amplitude_s:.3g} | {p.amplitude_s:.3g} | {word} | - | "
+                f"{d.amplitude_q:.3g} | {p.amplitude_q:.3g} | {word} | - |"
+            )
+            continue
         lines.append(
             f"| {r['case']} | {r['joint']} | {d.frequency:.1f} | {p.frequency:.1f} | "
             f"{s['frequency']:.1f} | {_rel(s['frequency'], p.frequency)} | "
@@ -265,10 +276,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     cases: Sequence[Case] = CASES
     if args.delay_ms or args.first_order_ms or args.second_order:
         delays = []
+        most = MAX_DELAY * PERIOD * 1e3
         for ms in args.delay_ms or []:
-            n = round(ms * 1e-3 / PERIOD)
-            if not (ms > 0 and n >= 1):
-                print(f"error: --delay-ms {ms!r}: must be at least 0.1 ms", file=sys.stderr)
+            n = round(ms * 1e-3 / PERIOD) if math.isfinite(ms) else 0
+            if not (ms > 0 and 1 <= n <= MAX_DELAY):
+                print(f"error: --delay-ms {ms:g}: must be in [{PERIOD * 1e3:g}, {most:g}] ms "
+                      f"(1 to {MAX_DELAY} control periods of {PERIOD * 1e3:g} ms)",
+                      file=sys.stderr)  # fmt: skip
                 return 2
             delays.append(n)
         actuators: list[tuple[str, dict[str, Any]]] = []

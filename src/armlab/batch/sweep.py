@@ -258,7 +258,8 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
     except ScenarioError as e:
         raise ScenarioError(f"{src}: {e}") from None
     try:
-        base = base0.with_overrides(study.overrides) if study.overrides else base0
+        fixed = _with_selectors(base0, study)
+        base = base0.with_overrides(fixed) if fixed else base0
     except ScenarioError as e:
         raise ScenarioError(f"{src}: `overrides`: {e}") from None
     config = base.sim_config()
@@ -293,6 +294,25 @@ def make_plan(study: Study, text: str = "", study_path: str | Path = "<study>") 
     plan.fast = builder.verify(study.validation_indices())
     plan._builder = builder
     return plan
+
+
+def _with_selectors(base, study: Study) -> dict[str, Any]:
+    """The study's fixed ``overrides``, plus each selector (``actuator.model``,
+    ``sensor.velocity``, ``plant.fs1`` ...: :data:`armlab.scenarios.schema.SELECTORS`) that
+    an axis varies and the fixed overrides leave out, written at its base value when they
+    set a key of its section: the axis sets the selector of every run, so the keys it
+    selects (``actuator.time_constant`` beside an axis over ``actuator.model``) are not
+    refused as keys of a part that is off."""
+    from armlab.scenarios.schema import SELECTORS, selector_value
+
+    fixed = dict(study.overrides)
+    varied = {p for _, e in study.entries() for p in e.paths}
+    for path in SELECTORS:
+        if path in varied and path not in fixed and any(
+            section(k) == section(path) for k in fixed
+        ):
+            fixed[path] = selector_value(base, path)
+    return fixed
 
 
 def _check_controller_names(study: Study, src: str) -> None:

@@ -34,7 +34,10 @@ import numpy as np
 
 from armlab.errors import ParameterError
 
-__all__ = ["Actuator", "Delay", "Friction", "Sensor", "Unmodelled", "OFF", "loop_rows"]
+__all__ = [
+    "Actuator", "Delay", "Friction", "Sensor", "Unmodelled", "OFF", "check_step", "loop_rows",
+    "StepProblem", "step_problem",
+]  # fmt: skip
 
 #: Actuator models.
 ACTUATOR_MODELS = ("none", "first_order", "second_order", "dc_motor")
@@ -78,6 +81,26 @@ def _pair(name: str, v: Any, *, low: float, strict: bool, inf_ok: bool = False) 
             extra = " (inf for none)" if inf_ok else ""
             raise ParameterError(f"`{name}` must be {rng}{extra}, got {v!r}")
     return (float(a[0]), float(a[1]))
+
+
+def _counts(name: str, v: Any) -> tuple[int, int]:
+    """Two whole numbers >= 0 (joint 1, joint 2) from one or a 2-list; an integral float
+    (``4096.0``) is taken as its integer."""
+    items = list(v) if isinstance(v, list | tuple | np.ndarray) else [v]
+    if len(items) == 1:
+        items = items * 2
+    allowed = "a whole number of counts >= 0 (0: no encoder), or two [joint 1, joint 2]"
+    if len(items) != 2:
+        raise ParameterError(f"`{name}` must be {allowed}, got {v!r}")
+    out = []
+    for x in items:
+        if isinstance(x, bool | np.bool_) or not isinstance(x, int | float | np.integer |
+                                                              np.floating):  # fmt: skip
+            raise ParameterError(f"`{name}` must be {allowed}, got {v!r}")
+        if not (math.isfinite(x) and x >= 0 and float(x).is_integer()):
+            raise ParameterError(f"`{name}` must be {allowed}, got {v!r}")
+        out.append(int(x))
+    return (out[0], out[1])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -166,6 +189,19 @@ class Actuator:
         dyn = 0.0 if self.model == "none" else 1.0
         return (dyn, *c, jr)
 
+    def poles(self, jt: int) -> np.ndarray:
+        """Eigenvalues (1/s) of the actuator's state matrix ``[[c1, c2], [c5, c6]]`` of
+        joint ``jt`` (0, 1): the modes the plant's RK4 integrates (none for ``"none"``).
+
+        First order: ``-1/T`` (and 0, the unused second state); second order:
+        ``w (-zeta +- sqrt(zeta^2 - 1))``; DC motor: ``-wc`` and ``-R/L`` (characteristic
+        polynomial ``s^2 + (wc + R/L) s + wc R/L``).
+        """
+        if self.model == "none":
+            return np.empty(0, dtype=complex)
+        c = self.coefficients(jt)[1:9]
+        return np.linalg.eigvals(np.array([[c[1], c[2]], [c[5], c[6]]])).astype(complex)
+
 
 @dataclass(frozen=True, kw_only=True)
 class Delay:
@@ -208,9 +244,9 @@ class Sensor:
 
     Parameters
     ----------
-    counts_per_rev : float or (float, float)
-        Encoder counts per revolution, >= 0 (0: no quantisation); the angle is rounded to
-        the nearest multiple of ``2 pi / counts``.
+    counts_per_rev : int or (int, int)
+        Encoder counts per revolution, a whole number >= 0 (0: no quantisation); the angle
+        is rounded to the nearest multiple of ``2 pi / counts``.
     angle_noise : float or (float, float)
         rad, >= 0: standard deviation of Gaussian noise added to the (quantised) angle.
     rate_noise : float or (float, float)
@@ -222,7 +258,7 @@ class Sensor:
         Hz, > 0: cut-off of that filter.
     """
 
-    counts_per_rev: Any = 0.0
+    counts_per_rev: Any = 0
     angle_noise: Any = 0.0
     rate_noise: Any = 0.0
     velocity: str = "true"
@@ -234,7 +270,9 @@ class Sensor:
                 f"`sensor.velocity` must be one of {', '.join(VELOCITY_MODES)}, "
                 f"got {self.velocity!r}"
             )
-        for name in ("counts_per_rev", "angle_noise", "rate_noise"):
+        object.__setattr__(self, "counts_per_rev",
+                           _counts("sensor.counts_per_rev", self.counts_per_rev))  # fmt: skip
+        for name in ("angle_noise", "rate_noise"):
             object.__setattr__(self, name, _pair(f"sensor.{name}", getattr(self, name),
                                                  low=0.0, strict=False))  # fmt: skip
         object.__setattr__(
@@ -362,6 +400,123 @@ def loop_rows(items: Sequence[Unmodelled], period: float) -> np.ndarray:
             for r, v in row.items():
                 out[2 * r + jt, k] = v
     return out
+
+
+def _round(x: float, up: bool) -> float:
+    """``x`` to 4 significant digits, rounded up (a lower bound) or down (an upper one)."""
+    e = 10.0 ** (math.floor(math.log10(x)) - 3)
+    return (math.ceil(x / e - 1e-9) if up else math.floor(x / e + 1e-9)) * e
+
+
+@dataclass(frozen=True)
+class StepProblem:
+    """A mode of an actuator that the plant's RK4 step cannot integrate (:func:`step_problem`).
+
+    Attributes
+    ----------
+    field : str
+        The parameter that sets the fast pole (``"time_constant"``, ``"natural_frequency"``,
+        ``"inductance"`` or ``"current_loop_bandwidth"``).
+    joint : int
+        0 or 1.
+    value : float
+        Its value (s, rad/s, H).
+    allowed : str
+        What is allowed at this step (the bound rounded to 4 digits on the safe side).
+    pole : complex
+        The unstable mode ``lambda``, 1/s.
+    factor : float
+        ``|R(h lambda)| > 1``, its growth per step.
+    """
+
+    field: str
+    joint: int
+    value: float
+    allowed: str
+    pole: complex
+    factor: float
+
+    def message(self, dt: float) -> str:
+        """Why, and what is allowed at ``sim.dt`` = ``dt`` (s)."""
+        unit = {"time_constant": "s", "inductance": "H"}.get(self.field, "rad/s")
+        p = self.pole
+        pole = f"{p.real:.4g}" if p.imag == 0 else f"{p.real:.4g} +- {abs(p.imag):.4g}j"
+        growth = f"{self.factor:.4g}" if self.factor > 1.001 else f"{self.factor:.8g}"
+        return (f"joint {self.joint + 1}: {self.value:g} {unit} gives the actuator a pole "
+                f"{pole} 1/s that the plant's fixed RK4 step cannot integrate at `sim.dt` = "
+                f"{dt:g} s (|R(h lambda)| = {growth} > 1, RK4 stability: Hairer & "
+                f"Wanner II, sec. IV.2; the run would blow up); allowed at `sim.dt` = {dt:g} s: "
+                f"{self.allowed}, or a smaller `sim.dt`")  # fmt: skip
+
+
+def step_problem(actuator: Actuator, h: float) -> StepProblem | None:
+    """The first mode of ``actuator`` that the plant's RK4 step ``h`` (s) cannot integrate.
+
+    A mode ``lambda`` (:meth:`Actuator.poles`) is integrated stably iff
+    ``|R(h lambda)| <= 1``, ``R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24`` (Hairer and Wanner,
+    *Solving ODEs II*, section IV.2; :mod:`armlab.numerics.stability`); beyond it the
+    actuator's state grows by ``|R|`` a step and the run leaves its state limits.
+
+    Returns
+    -------
+    StepProblem or None
+        ``None`` when every mode is stable.  The bounds it states are exact: first order
+        ``T >= h / 2.7853``; second order ``w <= r(theta) / (h |mu|)`` with
+        ``mu = -zeta +- sqrt(zeta^2 - 1)`` the fast pole at ``w = 1`` (1/s) and
+        ``r(theta)`` where its ray leaves the region
+        (:func:`~armlab.numerics.stability.rk4_ray_limit`); DC motor (poles ``-R/L`` and
+        ``-wc``) ``L >= R h / 2.7853`` and ``wc <= 2.7853 / h``.
+    """
+    from armlab.numerics.stability import RK4_REAL_LIMIT, rk4_factor, rk4_ray_limit
+
+    if actuator.model == "none":
+        return None
+    lim = RK4_REAL_LIMIT
+    for jt in range(2):
+        lam = actuator.poles(jt)
+        growth = rk4_factor(h * lam)
+        if np.all(growth <= 1.0 + 1e-12):
+            continue
+        k = int(np.argmax(growth))
+        pole, factor = complex(lam[k]), float(growth[k])
+        if actuator.model == "first_order":
+            t_min = _round(h / lim, up=True)
+            return StepProblem("time_constant", jt, actuator.time_constant[jt],
+                               f"`time_constant` >= {t_min:.4g} s", pole, factor)  # fmt: skip
+        if actuator.model == "second_order":
+            z = actuator.damping[jt]
+            if z < 1.0:
+                mu, angle = 1.0, math.acos(-z)
+            else:
+                mu, angle = z + math.sqrt(z * z - 1.0), math.pi
+            w_max = _round(rk4_ray_limit(angle) / (h * mu), up=False)
+            return StepProblem(
+                "natural_frequency", jt, actuator.natural_frequency[jt],
+                f"`natural_frequency` <= {w_max:.4g} rad/s at `damping` = {z:g}", pole, factor,
+            )  # fmt: skip
+        r, ind = actuator.resistance[jt], actuator.inductance[jt]
+        wc = actuator.current_loop_bandwidth[jt]
+        if r / ind >= wc:
+            l_min = _round(r * h / lim, up=True)
+            return StepProblem(
+                "inductance", jt, ind,
+                f"`inductance` >= {l_min:.4g} H at `resistance` = {r:g} ohm (the electrical "
+                "pole: R / L <= 2.785 / h)", pole, factor,
+            )  # fmt: skip
+        wc_max = _round(lim / h, up=False)
+        return StepProblem("current_loop_bandwidth", jt, wc,
+                           f"`current_loop_bandwidth` <= {wc_max:.4g} rad/s", pole,
+                           factor)  # fmt: skip
+    return None
+
+
+def check_step(actuator: Actuator, h: float, dt: float, prefix: str = "") -> None:
+    """Raise :class:`ParameterError` when the RK4 step ``h`` (s) cannot integrate
+    ``actuator`` (:func:`step_problem`); ``dt`` is ``sim.dt`` as the user wrote it (s),
+    ``prefix`` names the run (``"runs[3]."``)."""
+    problem = step_problem(actuator, h)
+    if problem is not None:
+        raise ParameterError(f"`{prefix}actuator.{problem.field}`: {problem.message(dt)}")
 
 
 def check_friction(friction: Friction, fc: Sequence[float], prefix: str = "") -> None:

@@ -206,6 +206,22 @@ def _per_joint(v: Any) -> Any:
 PerJoint = Annotated[Any, BeforeValidator(_per_joint)]
 
 
+def _per_joint_count(v: Any) -> Any:
+    """One whole number >= 0 (both joints) or two, as integers (``4096.0`` -> 4096)."""
+    from armlab.model.unmodelled import _counts
+
+    try:
+        pair = _counts("counts", v)
+    except ArmlabError:
+        raise _Invalid((), "expected a whole number of counts >= 0 (0: no encoder) or two "
+                       "[joint 1, joint 2]", v, True) from None  # fmt: skip
+    return list(pair) if isinstance(v, list) else pair[0]
+
+
+#: A per-joint count: one whole number >= 0 for both joints or ``[joint 1, joint 2]``.
+PerJointCount = Annotated[Any, BeforeValidator(_per_joint_count)]
+
+
 class _Section(BaseModel):
     model_config = _STRICT
 
@@ -517,6 +533,48 @@ def _part(cls: Any, name: str, data: dict[str, Any]) -> Any:
         raise rebase(exc, data, (name,)) from None
 
 
+def _unselected(spec: BaseModel, section: str, selector: str, keys: Mapping[str, str]) -> None:
+    """Refuse a key that only a choice of ``selector`` reads when ``selector`` was not written.
+
+    ``keys`` maps each such key to the choice that reads it.  A ``selector`` written
+    explicitly (even as its default, e.g. ``model = "none"``, or set by a sweep axis)
+    accepts the keys of every choice; left at its default it does not, since the key
+    would silently do nothing (``[actuator] time_constant = 0.05`` alone is no lag).
+    """
+    given = spec.model_fields_set
+    if selector in given:
+        return
+    default = type(spec).model_fields[selector].default
+    for key, choice in keys.items():
+        if key in given:
+            raise _Invalid(
+                (key,),
+                f"set, but `{section}.{selector}` is not (its default {show(default)} does "
+                f"not use `{key}`, so it would do nothing); set `{section}.{selector}` = "
+                f"{show(choice)}, or write `{selector} = {show(default)}` to keep the key unused",
+                getattr(spec, key), True,
+            )  # fmt: skip
+
+
+#: Keys that switch a part on and decide which other keys of it are read
+#: (:func:`_unselected`, :meth:`Scenario._friction_selected`).
+SELECTORS = ("actuator.model", "sensor.velocity", "plant.fs1", "plant.fs2", "plant.fc1",
+             "plant.fc2")  # fmt: skip
+
+
+def selector_value(scenario: Scenario, path: str) -> Any:
+    """The value in effect of a :data:`SELECTORS` key of ``scenario`` (its default when
+    unwritten; 0 for an unwritten Stribeck level): the value that writing it keeps."""
+    name, key = path.split(".")
+    spec = getattr(scenario, name)
+    if spec is None:
+        model = _model_at((name,))
+        assert model is not None
+        return model.model_fields[key].default
+    value = getattr(spec, key)
+    return 0.0 if value is None else value
+
+
 class ActuatorSpec(_Section):
     """The actuator between the commanded and the applied torque
     (:class:`~armlab.model.unmodelled.Actuator`); per-joint keys take one number or two."""
@@ -540,9 +598,19 @@ class ActuatorSpec(_Section):
     current_loop_bandwidth: PerJoint = Field(
         2000.0, description="dc_motor: PI current loop bandwidth in rad/s, > 0")
 
+    #: The keys each model reads (``rate_limit`` applies to every model).
+    MODEL_KEYS: ClassVar[dict[str, tuple[str, ...]]] = {
+        "first_order": ("time_constant",),
+        "second_order": ("natural_frequency", "damping"),
+        "dc_motor": ("resistance", "inductance", "torque_constant", "back_emf_constant",
+                     "gear_ratio", "rotor_inertia", "current_loop_bandwidth"),
+    }  # fmt: skip
+
     @model_validator(mode="after")
     def _build(self) -> ActuatorSpec:
         self.part()
+        _unselected(self, "actuator", "model", {k: m for m, keys in self.MODEL_KEYS.items()
+                                                for k in keys})  # fmt: skip
         return self
 
     def part(self):
@@ -573,8 +641,9 @@ class DelaySpec(_Section):
 class SensorSpec(_Section):
     """What the law measures (:class:`~armlab.model.unmodelled.Sensor`)."""
 
-    counts_per_rev: PerJoint = Field(
-        0.0, description="encoder counts per revolution, >= 0 (0: no quantisation)")
+    counts_per_rev: PerJointCount = Field(
+        0, description="encoder counts per revolution, a whole number >= 0 (0: no "
+        "quantisation)")
     angle_noise: PerJoint = Field(
         0.0, description="std of Gaussian noise on the angle in rad, >= 0")
     rate_noise: PerJoint = Field(
@@ -587,6 +656,7 @@ class SensorSpec(_Section):
     @model_validator(mode="after")
     def _build(self) -> SensorSpec:
         self.part()
+        _unselected(self, "sensor", "velocity", {"velocity_cutoff": "difference"})
         return self
 
     def part(self):
@@ -657,11 +727,19 @@ class Scenario(BaseModel):
                 raise _Invalid(("nominal", key), "the controller's model has no Stribeck "
                                "friction or regularisation; set it under [plant]",
                                getattr(self.nominal, key), True)  # fmt: skip
+        self._friction_selected()
         try:
             self.controller.controller(self.nominal.arm())
         except _Invalid as inv:
             inv.path = ("controller", *inv.path)
             raise
+        if self.actuator is not None:
+            from armlab.model.unmodelled import step_problem
+
+            problem = step_problem(self.actuator.part(), self.sim.config().h)
+            if problem is not None:
+                raise _Invalid(("actuator", problem.field), problem.message(self.sim.dt),
+                               getattr(self.actuator, problem.field), True)  # fmt: skip
         ref = self.to_reference()
         if self.reference.get("kind") == "cartesian":
             # a tip path may leave the workspace: find out now, on a coarse time grid
@@ -671,6 +749,35 @@ class Scenario(BaseModel):
             except (ArmlabError, ValueError) as exc:
                 raise _Invalid(("reference",), str(exc)) from None
         return self
+
+    def _friction_selected(self) -> None:
+        """Refuse a Stribeck key of ``[plant]`` that would do nothing: ``vsN`` without
+        ``fsN`` (the Stribeck velocity shapes only the static level), ``coulomb_epsN``
+        (or ``coulomb_eps`` for both joints) where neither ``fcN`` nor ``fsN`` was written
+        (no sign to regularise).  Writing the level explicitly, even as 0, accepts them
+        (a sweep over it)."""
+        given = self.plant.model_fields_set
+        for jt in (1, 2):
+            if f"vs{jt}" in given and f"fs{jt}" not in given:
+                raise _Invalid(
+                    ("plant", f"vs{jt}"),
+                    f"set, but `plant.fs{jt}` is not (Stribeck friction is off, so the "
+                    f"Stribeck velocity would do nothing); set `plant.fs{jt}` (>= `fc{jt}`), "
+                    f"or write `fs{jt} = 0` to keep the key unused",
+                    getattr(self.plant, f"vs{jt}"), True,
+                )  # fmt: skip
+        levels = [f"fc{jt}" in given or f"fs{jt}" in given for jt in (1, 2)]
+        for key, joints in (("coulomb_eps1", (0,)), ("coulomb_eps2", (1,)),
+                            ("coulomb_eps", (0, 1))):  # fmt: skip
+            if key in given and getattr(self.plant, key) and not any(levels[j] for j in joints):
+                which = ", ".join(f"`plant.f{x}{j + 1}`" for j in joints for x in "cs")
+                raise _Invalid(
+                    ("plant", key),
+                    f"set, but none of {which} is (no Coulomb or Stribeck friction, so no sign "
+                    "to regularise: it would do nothing); set the friction level, or write "
+                    "it as 0 to keep the key unused",
+                    getattr(self.plant, key), True,
+                )  # fmt: skip
 
     # ---------------------------------------------------------------- building
 
@@ -809,6 +916,12 @@ class Scenario(BaseModel):
         # of them blames the one that was written (SimSpec._blame_written)
         given = self.sim.model_fields_set
         data["sim"] = {k: v for k, v in data.get("sim", {}).items() if k in given}
+        # so do the selectors of [actuator], [sensor] and the plant's friction levels: a
+        # key of a part that is off stays refused (_unselected, _friction_selected)
+        for name in ("plant", "actuator", "sensor"):
+            spec = getattr(self, name)
+            if spec is not None:
+                data[name] = {k: v for k, v in data[name].items() if k in spec.model_fields_set}
         overrides = dict(overrides)
         new_type = overrides.get("controller.type")
         if new_type is not None and new_type != self.controller.type:
@@ -973,7 +1086,10 @@ def _one_message(err: dict[str, Any]) -> str:
     value = err.get("input")
     if typ == "extra_forbidden":
         parent = _model_at(loc[:-1])
-        names = ", ".join(parent.model_fields) if parent is not None else ""
+        keys = list(parent.model_fields) if parent is not None else []
+        if loc[:-1] == ("nominal",):  # the controller's model has no Stribeck terms
+            keys = [k for k in keys if k not in FRICTION_KEYS]
+        names = ", ".join(keys)
         return f"`{path}`: unknown key (value {show(value)}); allowed keys: {names}"
     if typ == "missing":
         return f"`{path}`: required key is missing"

@@ -22,7 +22,7 @@ from armlab.disturbance import NONE, Disturbance, NonFiniteDisturbance, compile_
 from armlab.errors import ParameterError, SamplingWarning, SimulationError
 from armlab.model import TwoLinkArm
 from armlab.model.dynamics import plant_rows
-from armlab.model.unmodelled import OFF, Unmodelled, check_friction, loop_rows
+from armlab.model.unmodelled import OFF, Unmodelled, check_friction, check_step, loop_rows
 from armlab.sim import loop as L
 from armlab.sim import status as S
 from armlab.sim.budget import check_budget, estimate_bytes
@@ -296,8 +296,10 @@ def simulate_batch(
     ParameterError
         For bad input, found before the loop starts: a reference or disturbance that is
         not finite over the run (the message names ``runs[k].reference.q1`` or
-        ``runs[k].disturbance.d1`` and the first time it fails), or a run whose arrays
-        would not fit in ``memory_limit``.
+        ``runs[k].disturbance.d1`` and the first time it fails), an actuator whose pole
+        the RK4 step cannot integrate (``runs[k].actuator.time_constant`` ...,
+        :func:`armlab.model.unmodelled.step_problem`), or a run whose arrays would not fit
+        in ``memory_limit``.
     """
     if len(runs) == 0:
         raise ParameterError("`runs` is empty: give at least one run")
@@ -481,6 +483,11 @@ def _simulate_group(
     if extended:
         for k, r in enumerate(runs):
             check_friction(r.unmodelled.friction, (r.plant.fc1, r.plant.fc2), names[k])
+        first: dict = {}  # each distinct actuator once, named by its first run
+        for k, r in enumerate(runs):
+            first.setdefault(r.unmodelled.actuator, k)
+        for act, k in first.items():
+            check_step(act, h, config.dt, names[k])
         upar = _columns([r.unmodelled for r in runs], lambda items: loop_rows(items, period))
         # with Stribeck off the loop's static level is the run's own Coulomb level
         from armlab.model.unmodelled import U_FS, U_IVS
@@ -746,8 +753,9 @@ def simulate(
     ------
     ParameterError
         For bad input, before the loop starts: e.g. a reference or disturbance that is not
-        finite over the run (naming ``reference.q1`` / ``disturbance.d1`` and the time), or
-        a run too large for ``memory_limit`` (naming ``t_final`` and ``dt``).
+        finite over the run (naming ``reference.q1`` / ``disturbance.d1`` and the time), an
+        actuator too fast for the RK4 step (naming ``actuator.time_constant`` ... and
+        ``sim.dt``), or a run too large for ``memory_limit`` (naming ``t_final`` and ``dt``).
     SimulationError
         With ``raise_on_failure`` only: the run did not finish; the message names the time
         (s) and the state.
