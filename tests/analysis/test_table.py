@@ -3,8 +3,11 @@ section 4): the LPRS within the stated bounds of armlab's compiled loop held at 
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
+from armlab.analysis import JointLoop, describing_function, lprs_oscillation
 from armlab.analysis.table import CASES, Case, compare_case, main, markdown
 
 BY_NAME = {c.name: c for c in CASES}
@@ -43,5 +46,30 @@ def test_other_operating_point_and_delay(capsys):
 def test_bad_arguments(capsys):
     assert main(["--delay-ms", "0.01"]) == 2
     assert "--delay-ms" in capsys.readouterr().err
+    # beyond the longest delay: the option and its limit, not the scenario key it becomes
+    assert main(["--delay-ms", "2000", "--joint", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "--delay-ms 2000" in err and "1000 ms" in err and "command_periods" not in err
+    # an actuator the RK4 step cannot integrate is refused before any simulation
+    assert main(["--second-order", "1e6", "--joint", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "`actuator.natural_frequency`" in err and "sim.dt" in err
     assert main(["--first-order-ms", "-1"]) == 2
     assert "--first-order-ms" in capsys.readouterr().err
+
+
+def test_markdown_prints_the_status_of_a_run_that_did_not_finish():
+    loop = JointLoop(c=10.0, lam=4.0, period=1e-4, delay=1e-3)
+    nan = {k: math.nan for k in ("frequency", "amplitude_s", "amplitude_q", "max_s", "max_q")}
+    rows = [
+        {
+            "case": "x",
+            "joint": 1,
+            "df": describing_function(loop, 19.0),
+            "lprs": lprs_oscillation(loop, 19.0),
+            "sim": {**nan, "status": "state_limit"},
+        }
+    ]
+    line = markdown(rows).splitlines()[-1]
+    assert line.count("*state_limit*") == 3 and "nan" not in line
+    assert line.count("|") == 15  # the table's 14 columns

@@ -287,3 +287,30 @@ def test_sweeps_over_the_new_keys_repeat_whatever_the_chunks(tmp_path):
         assert np.array_equal(a[cols].to_numpy(), other[cols].to_numpy(), equal_nan=True)
     # the delay and the actuator changed the runs
     assert a["rms_error_1"].nunique() == len(a)
+
+
+def test_the_step_check_refuses_the_lag_that_blows_up_and_runs_the_one_that_does_not():
+    """Independent of the check: the oracle's own RK4 of a 3e-5 s lag at h = 1e-4 s blows
+    up within 5 ms, that of 4e-5 s follows the command; the loop refuses the first before
+    it starts and runs the second as the oracle does."""
+    cfg = dataclasses.replace(SHORT, t_final=0.005, transient=0.0)
+    for T, blows_up in ((4e-5, False), (3e-5, True)):
+        um = Unmodelled(actuator=Actuator(model="first_order", time_constant=T))
+        with np.errstate(all="ignore"):
+            ref = simulate_oracle_unmodelled(
+                TwoLinkArm(), NOMINAL, THESIS_FAST, q0=Q0, t_final=cfg.t_final, h=cfg.dt,
+                n_sub=cfg.n_sub, K=K, lam=LAM, phi=PHI, switch="sat", unmodelled=um,
+            )  # fmt: skip
+        command = np.abs(ref["tau"][:5]).max()
+        peak = np.abs(ref["tau_act"]).max()
+        if blows_up:
+            assert not peak < 1e6 * command  # inf or nan counts as blown up
+            with pytest.raises(ParameterError, match=r"`actuator.time_constant`.*`sim.dt`"):
+                simulate(TwoLinkArm(), CTRL, THESIS_FAST, q0=Q0, config=cfg, unmodelled=um,
+                         warn=False)  # fmt: skip
+        else:
+            assert peak < 2 * command
+            res = simulate(TwoLinkArm(), CTRL, THESIS_FAST, q0=Q0, config=cfg, unmodelled=um,
+                           warn=False)  # fmt: skip
+            assert res.success
+            np.testing.assert_allclose(res.tau_applied, ref["tau_act"], rtol=0, atol=1e-6)

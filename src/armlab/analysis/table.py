@@ -280,8 +280,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         for ms in args.delay_ms or []:
             n = round(ms * 1e-3 / PERIOD) if math.isfinite(ms) else 0
             if not (ms > 0 and 1 <= n <= MAX_DELAY):
-                print(f"error: --delay-ms {ms:g}: must be in [{PERIOD * 1e3:g}, {most:g}] ms "
-                      f"(1 to {MAX_DELAY} control periods of {PERIOD * 1e3:g} ms)",
+                print(f"error: --delay-ms {ms:g}: must be at least {PERIOD * 1e3:g} ms and at "
+                      f"most {most:g} ms ({MAX_DELAY} control periods of {PERIOD * 1e3:g} ms)",
                       file=sys.stderr)  # fmt: skip
                 return 2
             delays.append(n)

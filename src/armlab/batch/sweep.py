@@ -308,9 +308,7 @@ def _with_selectors(base, study: Study) -> dict[str, Any]:
     fixed = dict(study.overrides)
     varied = {p for _, e in study.entries() for p in e.paths}
     for path in SELECTORS:
-        if path in varied and path not in fixed and any(
-            section(k) == section(path) for k in fixed
-        ):
+        if path in varied and path not in fixed and any(section(k) == section(path) for k in fixed):
             fixed[path] = selector_value(base, path)
     return fixed
 
