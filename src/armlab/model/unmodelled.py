@@ -199,8 +199,15 @@ class Actuator:
         """
         if self.model == "none":
             return np.empty(0, dtype=complex)
+        return np.linalg.eigvals(self.state_matrix(jt)).astype(complex)
+
+    def state_matrix(self, jt: int) -> np.ndarray:
+        """``[[c1, c2], [c5, c6]]`` (1/s) of joint ``jt``: ``(za, zb)' = A (za, zb) + ...``."""
+        return np.array(self._matrix(jt))
+
+    def _matrix(self, jt: int) -> tuple[tuple[float, float], tuple[float, float]]:
         c = self.coefficients(jt)[1:9]
-        return np.linalg.eigvals(np.array([[c[1], c[2]], [c[5], c[6]]])).astype(complex)
+        return ((c[1], c[2]), (c[5], c[6]))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -472,8 +479,9 @@ def step_problem(actuator: Actuator, h: float) -> StepProblem | None:
     if actuator.model == "none":
         return None
     lim = RK4_REAL_LIMIT
+    poles = np.linalg.eigvals(np.array([actuator._matrix(0), actuator._matrix(1)]))
     for jt in range(2):
-        lam = actuator.poles(jt)
+        lam = poles[jt].astype(complex)
         growth = rk4_factor(h * lam)
         if np.all(growth <= 1.0 + 1e-12):
             continue
@@ -510,13 +518,28 @@ def step_problem(actuator: Actuator, h: float) -> StepProblem | None:
     return None
 
 
-def check_step(actuator: Actuator, h: float, dt: float, prefix: str = "") -> None:
-    """Raise :class:`ParameterError` when the RK4 step ``h`` (s) cannot integrate
-    ``actuator`` (:func:`step_problem`); ``dt`` is ``sim.dt`` as the user wrote it (s),
-    ``prefix`` names the run (``"runs[3]."``)."""
-    problem = step_problem(actuator, h)
-    if problem is not None:
-        raise ParameterError(f"`{prefix}actuator.{problem.field}`: {problem.message(dt)}")
+def check_step(
+    actuators: Sequence[Actuator], h: float, dt: float, prefixes: Sequence[str] | None = None
+) -> None:
+    """Raise :class:`ParameterError` when the RK4 step ``h`` (s) cannot integrate one of
+    ``actuators`` (:func:`step_problem`), naming the first such.
+
+    ``dt`` is ``sim.dt`` as the user wrote it (s); ``prefixes[k]`` names the run of
+    ``actuators[k]`` (``"runs[3]."``).  The poles of all of them are found in one
+    ``numpy.linalg.eigvals`` of the stacked state matrices.
+    """
+    from armlab.numerics.stability import rk4_factor
+
+    dynamic = [k for k, a in enumerate(actuators) if a.model != "none"]
+    if not dynamic:
+        return
+    mats = np.array([[actuators[k]._matrix(jt) for jt in range(2)] for k in dynamic])
+    growth = rk4_factor(h * np.linalg.eigvals(mats)).max(axis=(1, 2))
+    for k, g in zip(dynamic, growth, strict=True):
+        problem = step_problem(actuators[k], h) if g > 1.0 + 1e-12 else None
+        if problem is not None:
+            prefix = prefixes[k] if prefixes is not None else ""
+            raise ParameterError(f"`{prefix}actuator.{problem.field}`: {problem.message(dt)}")
 
 
 def check_friction(friction: Friction, fc: Sequence[float], prefix: str = "") -> None:

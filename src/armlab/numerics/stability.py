@@ -40,7 +40,7 @@ def rk4_factor(z: complex | np.ndarray) -> np.ndarray:
     """``|R(z)|``: the factor by which one RK4 step of ``x' = lambda x`` scales ``x``,
     ``z = h lambda`` (Hairer and Wanner II, section IV.2)."""
     z = np.asarray(z, dtype=complex)
-    return np.abs(np.polynomial.polynomial.polyval(z, _A))
+    return np.abs(1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z * (1.0 / 24.0)))))
 
 
 def rk4_stable(z: complex | np.ndarray, tol: float = 1e-12) -> np.ndarray:

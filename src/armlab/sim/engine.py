@@ -486,8 +486,7 @@ def _simulate_group(
         first: dict = {}  # each distinct actuator once, named by its first run
         for k, r in enumerate(runs):
             first.setdefault(r.unmodelled.actuator, k)
-        for act, k in first.items():
-            check_step(act, h, config.dt, names[k])
+        check_step(list(first), h, config.dt, [names[k] for k in first.values()])
         upar = _columns([r.unmodelled for r in runs], lambda items: loop_rows(items, period))
         # with Stribeck off the loop's static level is the run's own Coulomb level
         from armlab.model.unmodelled import U_FS, U_IVS
