@@ -25,9 +25,9 @@ from armlab.control import make_controller
 from armlab.errors import ParameterError, ScenarioError
 from armlab.model import TwoLinkArm
 from armlab.model.unmodelled import Actuator, Sensor, Unmodelled, step_problem
-from armlab.numerics.stability import RK4_REAL_LIMIT, rk4_factor, rk4_ray_limit
 from armlab.scenarios import load_scenario, validate
 from armlab.sim import Run, SimConfig, simulate, simulate_batch
+from armlab.sim.stability import RK4_REAL_LIMIT, rk4_factor, rk4_ray_limit
 from armlab.trajectory import THESIS_FAST
 
 H = 1e-4

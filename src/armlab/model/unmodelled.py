@@ -461,7 +461,7 @@ def step_problem(actuator: Actuator, h: float) -> StepProblem | None:
 
     A mode ``lambda`` (:meth:`Actuator.poles`) is integrated stably iff
     ``|R(h lambda)| <= 1``, ``R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24`` (Hairer and Wanner,
-    *Solving ODEs II*, section IV.2; :mod:`armlab.numerics.stability`); beyond it the
+    *Solving ODEs II*, section IV.2; :mod:`armlab.sim.stability`); beyond it the
     actuator's state grows by ``|R|`` a step and the run leaves its state limits.
 
     Returns
@@ -471,10 +471,10 @@ def step_problem(actuator: Actuator, h: float) -> StepProblem | None:
         ``T >= h / 2.7853``; second order ``w <= r(theta) / (h |mu|)`` with
         ``mu = -zeta +- sqrt(zeta^2 - 1)`` the fast pole at ``w = 1`` (1/s) and
         ``r(theta)`` where its ray leaves the region
-        (:func:`~armlab.numerics.stability.rk4_ray_limit`); DC motor (poles ``-R/L`` and
+        (:func:`~armlab.sim.stability.rk4_ray_limit`); DC motor (poles ``-R/L`` and
         ``-wc``) ``L >= R h / 2.7853`` and ``wc <= 2.7853 / h``.
     """
-    from armlab.numerics.stability import RK4_REAL_LIMIT, rk4_factor, rk4_ray_limit
+    from armlab.sim.stability import RK4_REAL_LIMIT, rk4_factor, rk4_ray_limit
 
     if actuator.model == "none":
         return None
@@ -528,7 +528,7 @@ def check_step(
     ``actuators[k]`` (``"runs[3]."``).  The poles of all of them are found in one
     ``numpy.linalg.eigvals`` of the stacked state matrices.
     """
-    from armlab.numerics.stability import rk4_factor
+    from armlab.sim.stability import rk4_factor
 
     dynamic = [k for k, a in enumerate(actuators) if a.model != "none"]
     if not dynamic:
