@@ -83,7 +83,7 @@ def _pair(name: str, v: Any, *, low: float, strict: bool, inf_ok: bool = False) 
     return (float(a[0]), float(a[1]))
 
 
-def _counts(name: str, v: Any) -> tuple[int, int]:
+def whole_counts(name: str, v: Any) -> tuple[int, int]:
     """Two whole numbers >= 0 (joint 1, joint 2) from one or a 2-list; an integral float
     (``4096.0``) is taken as its integer."""
     items = list(v) if isinstance(v, list | tuple | np.ndarray) else [v]
@@ -278,7 +278,7 @@ class Sensor:
                 f"got {self.velocity!r}"
             )
         object.__setattr__(self, "counts_per_rev",
-                           _counts("sensor.counts_per_rev", self.counts_per_rev))  # fmt: skip
+                           whole_counts("sensor.counts_per_rev", self.counts_per_rev))  # fmt: skip
         for name in ("angle_noise", "rate_noise"):
             object.__setattr__(self, name, _pair(f"sensor.{name}", getattr(self, name),
                                                  low=0.0, strict=False))  # fmt: skip

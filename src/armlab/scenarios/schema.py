@@ -208,10 +208,10 @@ PerJoint = Annotated[Any, BeforeValidator(_per_joint)]
 
 def _per_joint_count(v: Any) -> Any:
     """One whole number >= 0 (both joints) or two, as integers (``4096.0`` -> 4096)."""
-    from armlab.model.unmodelled import _counts
+    from armlab.model.unmodelled import whole_counts
 
     try:
-        pair = _counts("counts", v)
+        pair = whole_counts("counts", v)
     except ArmlabError:
         raise _Invalid((), "expected a whole number of counts >= 0 (0: no encoder) or two "
                        "[joint 1, joint 2]", v, True) from None  # fmt: skip
@@ -758,13 +758,14 @@ class Scenario(BaseModel):
         (a sweep over it)."""
         given = self.plant.model_fields_set
         for jt in (1, 2):
-            if f"vs{jt}" in given and f"fs{jt}" not in given:
+            vs = getattr(self.plant, f"vs{jt}")
+            if vs is not None and f"vs{jt}" in given and f"fs{jt}" not in given:
                 raise _Invalid(
                     ("plant", f"vs{jt}"),
                     f"set, but `plant.fs{jt}` is not (Stribeck friction is off, so the "
                     f"Stribeck velocity would do nothing); set `plant.fs{jt}` (>= `fc{jt}`), "
                     f"or write `fs{jt} = 0` to keep the key unused",
-                    getattr(self.plant, f"vs{jt}"), True,
+                    vs, True,
                 )  # fmt: skip
         levels = [f"fc{jt}" in given or f"fs{jt}" in given for jt in (1, 2)]
         for key, joints in (("coulomb_eps1", (0,)), ("coulomb_eps2", (1,)),
