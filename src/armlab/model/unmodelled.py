@@ -480,42 +480,40 @@ def step_problem(actuator: Actuator, h: float) -> StepProblem | None:
         return None
     lim = RK4_REAL_LIMIT
     poles = np.linalg.eigvals(np.array([actuator._matrix(0), actuator._matrix(1)]))
-    for jt in range(2):
-        lam = poles[jt].astype(complex)
-        growth = rk4_factor(h * lam)
-        if np.all(growth <= 1.0 + 1e-12):
-            continue
-        k = int(np.argmax(growth))
-        pole, factor = complex(lam[k]), float(growth[k])
-        if actuator.model == "first_order":
-            t_min = _round(h / lim, up=True)
-            return StepProblem("time_constant", jt, actuator.time_constant[jt],
-                               f"`time_constant` >= {t_min:.4g} s", pole, factor)  # fmt: skip
-        if actuator.model == "second_order":
-            z = actuator.damping[jt]
-            if z < 1.0:
-                mu, angle = 1.0, math.acos(-z)
-            else:
-                mu, angle = z + math.sqrt(z * z - 1.0), math.pi
-            w_max = _round(rk4_ray_limit(angle) / (h * mu), up=False)
-            return StepProblem(
-                "natural_frequency", jt, actuator.natural_frequency[jt],
-                f"`natural_frequency` <= {w_max:.4g} rad/s at `damping` = {z:g}", pole, factor,
-            )  # fmt: skip
-        r, ind = actuator.resistance[jt], actuator.inductance[jt]
-        wc = actuator.current_loop_bandwidth[jt]
-        if r / ind >= wc:
-            l_min = _round(r * h / lim, up=True)
-            return StepProblem(
-                "inductance", jt, ind,
-                f"`inductance` >= {l_min:.4g} H at `resistance` = {r:g} ohm (the electrical "
-                "pole: R / L <= 2.785 / h)", pole, factor,
-            )  # fmt: skip
-        wc_max = _round(lim / h, up=False)
-        return StepProblem("current_loop_bandwidth", jt, wc,
-                           f"`current_loop_bandwidth` <= {wc_max:.4g} rad/s", pole,
-                           factor)  # fmt: skip
-    return None
+    growth = rk4_factor(h * poles)  # (joint, mode)
+    if growth.max() <= 1.0 + 1e-12:
+        return None
+    jt = int(np.argmax(growth.max(axis=1) > 1.0 + 1e-12))  # the first joint that fails
+    k = int(np.argmax(growth[jt]))
+    pole, factor = complex(poles[jt, k]), float(growth[jt, k])
+    if actuator.model == "first_order":
+        t_min = _round(h / lim, up=True)
+        return StepProblem("time_constant", jt, actuator.time_constant[jt],
+                           f"`time_constant` >= {t_min:.4g} s", pole, factor)  # fmt: skip
+    if actuator.model == "second_order":
+        z = actuator.damping[jt]
+        if z < 1.0:
+            mu, angle = 1.0, math.acos(-z)
+        else:
+            mu, angle = z + math.sqrt(z * z - 1.0), math.pi
+        w_max = _round(rk4_ray_limit(angle) / (h * mu), up=False)
+        return StepProblem(
+            "natural_frequency", jt, actuator.natural_frequency[jt],
+            f"`natural_frequency` <= {w_max:.4g} rad/s at `damping` = {z:g}", pole, factor,
+        )  # fmt: skip
+    r, ind = actuator.resistance[jt], actuator.inductance[jt]
+    wc = actuator.current_loop_bandwidth[jt]
+    if r / ind >= wc:
+        l_min = _round(r * h / lim, up=True)
+        return StepProblem(
+            "inductance", jt, ind,
+            f"`inductance` >= {l_min:.4g} H at `resistance` = {r:g} ohm (the electrical "
+            "pole: R / L <= 2.785 / h)", pole, factor,
+        )  # fmt: skip
+    wc_max = _round(lim / h, up=False)
+    return StepProblem("current_loop_bandwidth", jt, wc,
+                       f"`current_loop_bandwidth` <= {wc_max:.4g} rad/s", pole,
+                       factor)  # fmt: skip
 
 
 def check_step(

@@ -33,6 +33,7 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
+    PrivateAttr,
     StrictInt,
     ValidationError,
     field_validator,
@@ -606,9 +607,11 @@ class ActuatorSpec(_Section):
                      "gear_ratio", "rotor_inertia", "current_loop_bandwidth"),
     }  # fmt: skip
 
+    _built: Any = PrivateAttr(None)
+
     @model_validator(mode="after")
     def _build(self) -> ActuatorSpec:
-        self.part()
+        self._built = self.part()
         _unselected(self, "actuator", "model", {k: m for m, keys in self.MODEL_KEYS.items()
                                                 for k in keys})  # fmt: skip
         return self
@@ -736,7 +739,8 @@ class Scenario(BaseModel):
         if self.actuator is not None:
             from armlab.model.unmodelled import step_problem
 
-            problem = step_problem(self.actuator.part(), self.sim.config().h)
+            part = self.actuator._built or self.actuator.part()  # built when validated
+            problem = step_problem(part, self.sim.config().h)
             if problem is not None:
                 raise _Invalid(("actuator", problem.field), problem.message(self.sim.dt),
                                getattr(self.actuator, problem.field), True)  # fmt: skip
