@@ -23,7 +23,7 @@ from armlab.errors import ParameterError, SamplingWarning, SimulationError
 from armlab.metrics import CHATTER_METRICS
 from armlab.model import TwoLinkArm
 from armlab.model.dynamics import plant_rows
-from armlab.model.unmodelled import OFF, Unmodelled, check_friction, loop_rows
+from armlab.model.unmodelled import OFF, Unmodelled, check_friction, check_step, loop_rows
 from armlab.sim import loop as L
 from armlab.sim import status as S
 from armlab.sim.budget import check_budget, estimate_bytes, human
@@ -300,8 +300,10 @@ def simulate_batch(
     ParameterError
         For bad input, found before the loop starts: a reference or disturbance that is
         not finite over the run (the message names ``runs[k].reference.q1`` or
-        ``runs[k].disturbance.d1`` and the first time it fails), or a run whose arrays
-        would not fit in ``memory_limit``.
+        ``runs[k].disturbance.d1`` and the first time it fails), an actuator whose pole
+        the RK4 step cannot integrate (``runs[k].actuator.time_constant`` ...,
+        :func:`armlab.model.unmodelled.step_problem`), or a run whose arrays would not fit
+        in ``memory_limit``.
     """
     if len(runs) == 0:
         raise ParameterError("`runs` is empty: give at least one run")
@@ -485,6 +487,10 @@ def _simulate_group(
     if extended:
         for k, r in enumerate(runs):
             check_friction(r.unmodelled.friction, (r.plant.fc1, r.plant.fc2), names[k])
+        first: dict = {}  # each distinct actuator once, named by its first run
+        for k, r in enumerate(runs):
+            first.setdefault(r.unmodelled.actuator, k)
+        check_step(list(first), h, config.dt, [names[k] for k in first.values()])
         upar = _columns([r.unmodelled for r in runs], lambda items: loop_rows(items, period))
         # with Stribeck off the loop's static level is the run's own Coulomb level
         from armlab.model.unmodelled import U_FS, U_IVS
@@ -786,8 +792,9 @@ def simulate(
     ------
     ParameterError
         For bad input, before the loop starts: e.g. a reference or disturbance that is not
-        finite over the run (naming ``reference.q1`` / ``disturbance.d1`` and the time), or
-        a run too large for ``memory_limit`` (naming ``t_final`` and ``dt``).
+        finite over the run (naming ``reference.q1`` / ``disturbance.d1`` and the time), an
+        actuator too fast for the RK4 step (naming ``actuator.time_constant`` ... and
+        ``sim.dt``), or a run too large for ``memory_limit`` (naming ``t_final`` and ``dt``).
     SimulationError
         With ``raise_on_failure`` only: the run did not finish; the message names the time
         (s) and the state.
