@@ -237,7 +237,7 @@ def test_random_sections_build_by_columns_and_replay(tmp_path):
     assert_rows_replay_alone(tmp_path / "out", table)
     # the worst runs' scenario files replay too
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert s["worst"] and all(Path(w["scenario"]).is_file() for w in s["worst"])
+    assert s["worst"] and all((tmp_path / "out" / w["scenario"]).is_file() for w in s["worst"])
 
 
 def test_rows_do_not_depend_on_chunking(tmp_path, reference_sweep):
