@@ -889,8 +889,10 @@ def _print_summary(summary: dict[str, Any], out: Path) -> None:
             f"arm-steps/s ({tp['runs_this_session']} runs in {tp['seconds']:.2f} s, "
             f"{tp['backend']})"
         )
+    if summary.get("worst"):
+        c.print(f"replay a worst run from {out}:", soft_wrap=True)
     for w in summary.get("worst", [])[:5]:
-        c.print(f"  worst run {w['index']}: {w['replay']}", soft_wrap=True)
+        c.print(f"  run {w['index']}: {w['replay']}", soft_wrap=True)
     c.print(f"results: {out / RUNS}, summary: {out / 'summary.md'}")
 
 
