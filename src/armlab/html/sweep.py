@@ -422,6 +422,7 @@ def sweep_page(out: Path) -> str:
         '<h2 id="metrics">Metrics of the finished runs</h2>',
         table(stats, ["metric", "n", "min", "median", "mean", "p95", "max"], sortable=True),
         f'<h2 id="worst">Worst runs (by {esc(summary["rank_metric"])}; failed first)</h2>',
+        '<p class="note">The replay commands run from this folder.</p>' if worst else "",
         table(
             worst,
             ["run", "status", "passed", summary["rank_metric"], "replay"],
