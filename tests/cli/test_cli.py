@@ -101,6 +101,16 @@ def test_simulate_with_set_and_control_rate(tmp_path):
     assert len(pd.read_csv(out / "timeseries.csv")) == 501
 
 
+def test_set_and_time_options_are_checked_together(tmp_path):
+    # dt = 0.01 s fits the --control-rate of 100 Hz only, not the scenario's own rate
+    out = tmp_path / "run"
+    res = invoke("simulate", "thesis_slow_sat", "--out", str(out), "--t-final", "0.5",
+                 "--set", "sim.dt=0.01", "--control-rate", "100", "-q")  # fmt: skip
+    assert res.exit_code == 0, res.output
+    sc = load_scenario(out / "scenario.toml")
+    assert (sc.sim.dt, sc.sim.control_rate, sc.sim.t_final) == (0.01, 100.0, 0.5)
+
+
 def test_sampling_warning_is_one_line(tmp_path):
     res = invoke("simulate", "thesis_dist1", "--out", str(tmp_path), "--t-final", "0.5",
                  "--control-rate", "1000", "-q")  # fmt: skip

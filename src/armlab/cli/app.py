@@ -129,17 +129,20 @@ def _load(scenario: str, overrides: dict[str, Any]):
     return sc.with_overrides(overrides) if overrides else sc
 
 
-def _time_overrides(sc, t_final: float | None, control_rate: float | None) -> dict[str, Any]:
+def _time_overrides(transient: Any, t_final: float | None,
+                    control_rate: float | None) -> dict[str, Any]:  # fmt: skip
+    """The overrides of ``--t-final`` / ``--control-rate``; ``transient`` (s) is the one the
+    scenario will have (a shorter ``t_final`` halves it, with a note)."""
     ov: dict[str, Any] = {}
     if control_rate is not None:
         ov["sim.control_rate"] = control_rate
     if t_final is not None:
         ov["sim.t_final"] = t_final
-        if t_final < sc.sim.transient:
+        if isinstance(transient, int | float) and t_final < transient:
             ov["sim.transient"] = 0.5 * t_final
             _err(
                 f"note: t_final {t_final:g} s is shorter than the transient "
-                f"{sc.sim.transient:g} s; the *_after metrics start at {0.5 * t_final:g} s"
+                f"{transient:g} s; the *_after metrics start at {0.5 * t_final:g} s"
             )
     return ov
 
@@ -422,7 +425,14 @@ def simulate_cmd(
         raise ArmlabError(f"--format must be csv or parquet, got {fmt!r}")
     checks.check_out_dir(out)
     own = _controller_files(controller_file)
-    sc = _load(scenario, _parse_set(set_))
+    # --set and the time options are checked together (--set sim.dt=... with a
+    # --control-rate that fits it only is valid)
+    set_ov = _parse_set(set_)
+    sc = _load(scenario, {})
+    ov = {**set_ov, **_time_overrides(set_ov.get("sim.transient", sc.sim.transient), t_final,
+                                      control_rate)}  # fmt: skip
+    if ov:
+        sc = sc.with_overrides(ov)
     if own and sc.controller.type not in own:
         if len(own) > 1:
             raise ArmlabError(f"--controller-file defines {len(own)} controllers "
@@ -430,9 +440,6 @@ def simulate_cmd(
                               f"--set controller.type=NAME")  # fmt: skip
         own_file = str(Path(controller_file[0]).resolve())
         sc = sc.with_overrides({"controller.type": own[0], "controller.file": own_file})
-    ov = _time_overrides(sc, t_final, control_rate)
-    if ov:
-        sc = sc.with_overrides(ov)
     n_ctrl = sc.sim_config().n_ctrl
     stride = every or sc.sim.record_every or max(1, -(-n_ctrl // (DEFAULT_MAX_ROWS - 1)))
     try:
