@@ -314,3 +314,36 @@ def test_the_step_check_refuses_the_lag_that_blows_up_and_runs_the_one_that_does
                            warn=False)  # fmt: skip
             assert res.success
             np.testing.assert_allclose(res.tau_applied, ref["tau_act"], rtol=0, atol=1e-6)
+
+
+def test_the_friction_check_refuses_the_eps_whose_rates_never_settle():
+    """Independent of the check: the oracle's own RK4 of the held arm (fc = 1 N m,
+    h = 1e-4 s, a small initial rate) keeps oscillating near rest with eps = 3.5e-4 rad/s
+    and settles with 4.5e-4; the check's bound lies between them, refuses the first and
+    runs the second."""
+    from armlab.model.dynamics import plant_row
+    from armlab.model.unmodelled import friction_step_problem
+    from armlab.scenarios import load_scenario
+
+    run = load_scenario("hold_fixed").to_run()
+    arm = TwoLinkArm(fc1=1.0, fc2=1.0)
+    why = friction_step_problem(plant_row(arm), Friction(coulomb_eps=4e-4), (0.0, 0.0),
+                                1e-4, 1e-4)  # fmt: skip
+    bound = float(why.split("`coulomb_eps` >= (")[1].split(",")[0])
+    assert 3.5e-4 < bound < 4.5e-4
+    cfg = SimConfig(t_final=0.1, dt=1e-4, control_rate=2e3, transient=0.0)
+    for eps, settles in ((3.5e-4, False), (4.5e-4, True)):
+        um = Unmodelled(friction=Friction(coulomb_eps=eps))
+        ref = simulate_oracle_unmodelled(
+            arm, NOMINAL, run.reference, q0=run.q0, qd0=(2e-5, -2e-5), t_final=cfg.t_final,
+            h=cfg.dt, n_sub=cfg.n_sub, K=K, lam=LAM, phi=PHI, switch="sat", unmodelled=um,
+        )  # fmt: skip
+        late = np.abs(ref["qd"][-40:]).max()
+        kw = dict(q0=run.q0, qd0=(2e-5, -2e-5), config=cfg, unmodelled=um, warn=False)
+        if settles:
+            assert late < 1e-7
+            assert simulate(arm, CTRL, run.reference, **kw).success
+        else:
+            assert late > 1e-5
+            with pytest.raises(ParameterError, match=r"`plant.coulomb_eps`.*instead of settling"):
+                simulate(arm, CTRL, run.reference, **kw)

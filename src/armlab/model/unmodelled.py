@@ -36,7 +36,7 @@ from armlab.errors import ParameterError
 
 __all__ = [
     "Actuator", "Delay", "Friction", "Sensor", "Unmodelled", "OFF", "check_step", "loop_rows",
-    "StepProblem", "step_problem",
+    "StepProblem", "step_problem", "friction_step_problem",
 ]  # fmt: skip
 
 #: Actuator models.
@@ -538,6 +538,63 @@ def check_step(
         if problem is not None:
             prefix = prefixes[k] if prefixes is not None else ""
             raise ParameterError(f"`{prefix}actuator.{problem.field}`: {problem.message(dt)}")
+
+
+def friction_step_problem(
+    row: Sequence[float], friction: Friction, jr: Sequence[float], h: float, dt: float
+) -> str | None:
+    """Why the plant's RK4 step ``h`` (s) cannot integrate the regularised sign of
+    ``friction`` on the arm of plant row ``row`` (``PLANT_FIELDS``), or ``None``.
+
+    Near rest the friction ``level tanh(qd / eps) + b qd`` is a damper of slope
+    ``d = level / eps + b`` (N m s/rad; ``level`` the Stribeck level ``fs``, else ``fc``):
+    the joints' rates then follow ``qd' = -M(q)^-1 D qd``, whose modes ``-lambda`` solve
+    ``det(D - lambda (M + diag(jr))) = 0`` (real, ``M`` depends on ``cos q2`` only).  RK4
+    is stable for them iff ``h lambda <= 2.7853`` (Hairer and Wanner II, section IV.2;
+    :mod:`armlab.sim.stability`) at every ``q2``; docs/model.md, section 8.  Beyond it a
+    joint near rest does not settle: its rate keeps oscillating at the step, about ``eps``
+    in size (the ``tanh`` saturates it), a numerical chattering.  The bound stated scales
+    both joints' ``eps`` by one factor, found by bisection.
+    """
+    from armlab.sim.stability import RK4_REAL_LIMIT
+
+    a1, a2, a3, _, _, b1, b2, fc1, fc2 = (float(x) for x in row)
+    eps = np.asarray(friction.coulomb_eps, dtype=float)
+    level = np.array([friction.fs[j] if friction.fs[j] > 0 else (fc1, fc2)[j] for j in (0, 1)])
+    on = (eps > 0) & (level > 0)
+    if not on.any():
+        return None
+    c2 = np.linspace(-1.0, 1.0, 65)
+    m11, m12, m22 = a1 + a2 + 2.0 * a3 * c2 + jr[0], a2 + a3 * c2, np.full(65, a2 + jr[1])
+    det = m11 * m22 - m12 * m12
+
+    def fastest(scale: float) -> float:
+        d1, d2 = (level / np.where(on, scale * eps, np.inf)) + np.array([b1, b2])
+        tr = d1 * m22 + d2 * m11
+        return float(np.max((tr + np.sqrt(np.maximum(tr * tr - 4.0 * det * d1 * d2, 0.0)))
+                            / (2.0 * det)))  # fmt: skip
+
+    lam = fastest(1.0)
+    if h * lam <= RK4_REAL_LIMIT:
+        return None
+    lo, hi = 1.0, 1e12  # the eps factor that brings h lambda to the limit
+    if h * fastest(hi) > RK4_REAL_LIMIT:
+        allowed = "a smaller `sim.dt` (the viscous friction `b` alone is too stiff)"
+    else:
+        for _ in range(200):
+            mid = math.sqrt(lo * hi)
+            lo, hi = (mid, hi) if h * fastest(mid) > RK4_REAL_LIMIT else (lo, mid)
+            if hi / lo < 1 + 1e-6:
+                break
+        need = ", ".join(f"{hi * e:.4g}" if o else "0" for e, o in zip(eps, on, strict=True))
+        allowed = f"`coulomb_eps` >= ({need}) rad/s, or a smaller `sim.dt`"
+    return (f"({eps[0]:g}, {eps[1]:g}) rad/s with friction levels ({level[0]:g}, "
+            f"{level[1]:g}) N m: the regularised sign's slope level / eps makes the joints' "
+            f"friction mode as fast as {lam:.4g} 1/s, which the plant's fixed RK4 step cannot "
+            f"integrate at `sim.dt` = {dt:g} s (h lambda = {h * lam:.4g} > 2.785, RK4 "
+            f"stability: Hairer & Wanner II, sec. IV.2: near rest the rates would oscillate "
+            f"at the step, about eps in size, instead of settling); allowed: "
+            f"{allowed}")  # fmt: skip
 
 
 def check_friction(friction: Friction, fc: Sequence[float], prefix: str = "") -> None:

@@ -744,6 +744,17 @@ class Scenario(BaseModel):
             if problem is not None:
                 raise _Invalid(("actuator", problem.field), problem.message(self.sim.dt),
                                getattr(self.actuator, problem.field), True)  # fmt: skip
+        um = self.unmodelled()
+        if max(um.friction.coulomb_eps) > 0:
+            from armlab.model.dynamics import plant_row
+            from armlab.model.unmodelled import friction_step_problem
+
+            act = um.actuator
+            jr = (act.coefficients(0)[-1], act.coefficients(1)[-1])
+            why = friction_step_problem(plant_row(self.plant.arm()), um.friction, jr,
+                                        self.sim.config().h, self.sim.dt)  # fmt: skip
+            if why:
+                raise _Invalid(("plant", "coulomb_eps"), why, um.friction.coulomb_eps, True)
         ref = self.to_reference()
         if self.reference.get("kind") == "cartesian":
             # a tip path may leave the workspace: find out now, on a coarse time grid

@@ -22,8 +22,15 @@ from armlab.disturbance import NONE, Disturbance, NonFiniteDisturbance, compile_
 from armlab.errors import ParameterError, SamplingWarning, SimulationError
 from armlab.metrics import CHATTER_METRICS
 from armlab.model import TwoLinkArm
-from armlab.model.dynamics import plant_rows
-from armlab.model.unmodelled import OFF, Unmodelled, check_friction, check_step, loop_rows
+from armlab.model.dynamics import plant_row, plant_rows
+from armlab.model.unmodelled import (
+    OFF,
+    Unmodelled,
+    check_friction,
+    check_step,
+    friction_step_problem,
+    loop_rows,
+)
 from armlab.sim import loop as L
 from armlab.sim import status as S
 from armlab.sim.budget import check_budget, estimate_bytes, human
@@ -485,8 +492,16 @@ def _simulate_group(
                                  f"{r.unmodelled!r}")  # fmt: skip
     extended = any(r.unmodelled.active for r in runs)
     if extended:
+        seen_f: set = set()
         for k, r in enumerate(runs):
             check_friction(r.unmodelled.friction, (r.plant.fc1, r.plant.fc2), names[k])
+            fr, act = r.unmodelled.friction, r.unmodelled.actuator
+            if max(fr.coulomb_eps) > 0 and (r.plant, fr, act) not in seen_f:
+                seen_f.add((r.plant, fr, act))
+                jr = (act.coefficients(0)[-1], act.coefficients(1)[-1])
+                why = friction_step_problem(plant_row(r.plant), fr, jr, h, config.dt)
+                if why:
+                    raise ParameterError(f"`{names[k]}plant.coulomb_eps`: {why}")
         first: dict = {}  # each distinct actuator once, named by its first run
         for k, r in enumerate(runs):
             first.setdefault(r.unmodelled.actuator, k)
