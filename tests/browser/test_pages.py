@@ -239,6 +239,15 @@ def test_sweep_page(swept, opened):
     for c in flat:
         toml = re.search(r"armlab simulate (\S+\.toml)", c).group(1)
         assert (swept / toml).is_file()
+    # a click on a cell shows its text and a link to its worst run's scenario file
+    o.page.locator("#map").scroll_into_view_if_needed()
+    box = o.page.locator("#map .nsewdrag").first.bounding_box()
+    o.page.mouse.click(box["x"] + 0.5 * box["width"], box["y"] + 0.5 * box["height"])
+    o.page.wait_for_function("() => document.querySelector('#map-link a') !== null",
+                             timeout=10_000)  # fmt: skip
+    href = o.page.locator("#map-link a").get_attribute("href")
+    assert (swept / href).is_file() and href in o.page.inner_text("#map-details")
+    assert o.errors == []
 
 
 def test_tune_page(tuned, opened):

@@ -356,13 +356,24 @@ def sweep_figures(out: Path) -> dict[str, Any]:
     return figs
 
 
-_CLICK_JS = """
+_CLICK_JS = r"""
 (function () {
   var gd = document.getElementById('map'), box = document.getElementById('map-details');
   if (!gd || !box || !gd.on) { return; }
+  var link = document.getElementById('map-link');
   gd.on('plotly_click', function (ev) {
     var p = ev.points[0];
-    box.textContent = (p.customdata !== undefined ? p.customdata : p.text) || '';
+    var text = (p.customdata !== undefined ? p.customdata : p.text) || '';
+    box.textContent = text;
+    // the scenario file of the worst run, a link beside the command that replays it
+    var m = /(?:replay|worst)\/run_\d+\.toml/.exec(text);
+    link.textContent = '';
+    if (m) {
+      var a = document.createElement('a');
+      a.href = m[0];
+      a.textContent = m[0];
+      link.append('worst run of the cell: ', a);
+    }
   });
 })();
 """
@@ -383,7 +394,8 @@ def sweep_page(out: Path) -> str:
             "status": w["status"],
             "passed": w["passed"],
             summary["rank_metric"]: w.get(summary["rank_metric"]),
-            "replay": f"<code>{esc(w.get('replay', ''))}</code>",
+            "replay": (f'<a href="{esc(w["scenario"])}">{esc(w["scenario"])}</a>: '
+                       if w.get("scenario") else "") + f"<code>{esc(w.get('replay', ''))}</code>",
         }
         for w in summary.get("worst", [])
     ]
@@ -409,6 +421,7 @@ def sweep_page(out: Path) -> str:
                 "replays its worst run; click to copy that text below.",
             ),
             '<pre id="map-details">(click a cell)</pre>',
+            '<p id="map-link" class="note"></p>',
         ]
     rates = [k for k in figs if k.startswith("rate-")]
     if rates:
