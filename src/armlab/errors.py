@@ -60,3 +60,8 @@ def check_finite_positive(name: str, value: float, *, allow_zero: bool = False) 
 
 class SamplingWarning(UserWarning):
     """The control period is too long for the controller's gains (docs/model.md section 4)."""
+
+
+class CompileNote(UserWarning):
+    """A compiled function is being built for the first time (minutes on a small machine);
+    it is cached for later runs (``$ARMLAB_CACHE_DIR``)."""

@@ -355,3 +355,21 @@ def test_import_without_gymnasium_says_how_to_install_it(tmp_path):
     p = subprocess.run([sys.executable, "-c", "import armlab.gym"], capture_output=True,
                        text=True, env=env, timeout=120)  # fmt: skip
     assert p.returncode != 0 and "pip install 'armlab[gym]'" in p.stderr, p.stderr
+
+
+def test_first_compile_of_the_step_is_announced(tmp_path):
+    # a step not in numba's disk cache takes minutes to compile: a CompileNote says so
+    import types
+    import warnings
+
+    from armlab.errors import CompileNote
+    from armlab.gym.arms import _note_first_compile
+
+    fn = types.SimpleNamespace(__name__="step_arms", stats=types.SimpleNamespace(
+        cache_path=str(tmp_path)))  # fmt: skip
+    with pytest.warns(CompileNote, match="step_arms.*first use"):
+        _note_first_compile(fn)
+    (tmp_path / "kernel.step_arms-594.py311.nbi").write_bytes(b"")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CompileNote)
+        _note_first_compile(fn)  # cached: nothing to say

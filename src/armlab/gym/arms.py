@@ -91,10 +91,25 @@ def run_step(args: tuple) -> None:
         import numba
 
         fn = K.step_arms if name == "parallel" else K.step_arms_serial
+        _note_first_compile(fn)
         fn.compile(tuple(numba.typeof(a) for a in args))
         fn.disable_compile(True)
         entry = _entry[name] = fn.overloads[fn.signatures[0]].entry_point
     entry(*args)
+
+
+def _note_first_compile(fn) -> None:
+    """Warn (:class:`~armlab.errors.CompileNote`) when ``fn`` is not in numba's disk cache:
+    its first compile takes minutes, which a user should not wait through in silence."""
+    from pathlib import Path
+
+    from armlab.errors import CompileNote
+
+    folder = Path(fn.stats.cache_path)
+    if not any(folder.glob(f"kernel.{fn.__name__}-*.nbi")):
+        warnings.warn(f"armlab.gym: compiling the environments' step `{fn.__name__}` (first "
+                      f"use with this cache: 2-4 minutes on 2 cores; then cached in {folder})",
+                      CompileNote, stacklevel=4)  # fmt: skip
 
 
 def check_workspace(n: int) -> None:
