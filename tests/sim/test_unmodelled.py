@@ -327,7 +327,7 @@ def test_the_friction_check_refuses_the_eps_whose_rates_never_settle():
 
     run = load_scenario("hold_fixed").to_run()
     arm = TwoLinkArm(fc1=1.0, fc2=1.0)
-    why = friction_step_problem(plant_row(arm), Friction(coulomb_eps=4e-4), (0.0, 0.0),
+    why = friction_step_problem(plant_row(arm), Unmodelled(friction=Friction(coulomb_eps=4e-4)),
                                 1e-4, 1e-4)  # fmt: skip
     bound = float(why.split("`coulomb_eps` >= (")[1].split(",")[0])
     assert 3.5e-4 < bound < 4.5e-4

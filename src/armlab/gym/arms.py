@@ -23,7 +23,7 @@ from numba.core.types.function_type import WrapperAddressProtocol
 from armlab.control.base import Controller
 from armlab.errors import ParameterError, SamplingWarning
 from armlab.gym import kernel as K
-from armlab.gym.checks import count_or_none, number, pair
+from armlab.gym.checks import integer, number, pair
 from armlab.model.unmodelled import (
     U_ALPHA,
     U_DIFF,
@@ -260,13 +260,8 @@ def env_config(sc: Scenario, physics_steps: int | None) -> SimConfig:
     base = sc.sim_config()
     if physics_steps is None:
         return base
-    if isinstance(physics_steps, bool) or not isinstance(physics_steps, int | np.integer) or (
-        physics_steps < 1
-    ):  # fmt: skip
-        raise ParameterError(
-            f"`physics_steps` must be an integer >= 1 or None, got {physics_steps!r}"
-        )
-    rate = 1.0 / (base.dt * int(physics_steps))
+    physics_steps = integer("physics_steps", physics_steps, none_ok=True)
+    rate = 1.0 / (base.dt * physics_steps)
     try:
         return SimConfig(t_final=base.t_final, dt=base.dt, control_rate=rate,
                          transient=base.transient, hf_cutoff=min(base.hf_cutoff, 0.25 * rate),
@@ -335,10 +330,9 @@ class Arms:
     def __init__(self, n: int, task: int, *, scenario: Any, default_scenario: Any,
                  physics_steps: int | None, residual: Any, tau_max: Any,
                  rewards: Rewards, max_episode_steps: int | None) -> None:  # fmt: skip
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-            raise ParameterError(f"`num_envs` must be an integer >= 1, got {n!r}")
-        check_workspace(int(n))
-        max_episode_steps = count_or_none("max_episode_steps", max_episode_steps)
+        n = integer("num_envs", n)
+        check_workspace(n)
+        max_episode_steps = integer("max_episode_steps", max_episode_steps, none_ok=True)
         if tau_max is not None:
             tau_max = pair("tau_max", tau_max, allow_zero=False, scalar=True,
                            unit="N m per unit action")  # fmt: skip

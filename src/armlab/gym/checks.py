@@ -92,13 +92,14 @@ def pair(name: str, value: Any, *, allow_zero: bool, scalar: bool, unit: str = "
     return arr
 
 
-def count_or_none(name: str, value: Any) -> int | None:
-    """``None`` or ``int(value)`` for an integer ``>= 1`` (not a boolean), else
-    :class:`ParameterError`."""
-    if value is None:
+def integer(name: str, value: Any, low: int = 1, *, none_ok: bool = False) -> int | None:
+    """``int(value)`` for an integer ``>= low`` (not a boolean), ``None`` for ``None``
+    where ``none_ok``; else :class:`ParameterError`."""
+    if value is None and none_ok:
         return None
-    if not isinstance(value, Integral) or isinstance(value, bool | np.bool_) or value < 1:
-        raise ParameterError(f"`{name}` must be an integer >= 1 or None, got {value!r}")
+    if not isinstance(value, Integral) or isinstance(value, bool | np.bool_) or value < low:
+        also = " or None" if none_ok else ""
+        raise ParameterError(f"`{name}` must be an integer >= {low}{also}, got {value!r}")
     return int(value)
 
 

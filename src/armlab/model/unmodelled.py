@@ -540,11 +540,10 @@ def check_step(
             raise ParameterError(f"`{prefix}actuator.{problem.field}`: {problem.message(dt)}")
 
 
-def friction_step_problem(
-    row: Sequence[float], friction: Friction, jr: Sequence[float], h: float, dt: float
-) -> str | None:
+def friction_step_problem(row: Sequence[float], um: Unmodelled, h: float, dt: float) -> str | None:
     """Why the plant's RK4 step ``h`` (s) cannot integrate the regularised sign of
-    ``friction`` on the arm of plant row ``row`` (``PLANT_FIELDS``), or ``None``.
+    ``um.friction`` on the arm of plant row ``row`` (``PLANT_FIELDS``) with the rotor
+    inertia ``jr`` of ``um.actuator``, or ``None``.
 
     Near rest the friction ``level tanh(qd / eps) + b qd`` is a damper of slope
     ``d = level / eps + b`` (N m s/rad; ``level`` the Stribeck level ``fs``, else ``fc``):
@@ -558,8 +557,12 @@ def friction_step_problem(
     """
     from armlab.sim.stability import RK4_REAL_LIMIT
 
-    a1, a2, a3, _, _, b1, b2, fc1, fc2 = (float(x) for x in row)
+    friction = um.friction
     eps = np.asarray(friction.coulomb_eps, dtype=float)
+    if not np.any(eps > 0):
+        return None
+    a1, a2, a3, _, _, b1, b2, fc1, fc2 = (float(x) for x in row)
+    jr = (um.actuator.coefficients(0)[-1], um.actuator.coefficients(1)[-1])
     level = np.array([friction.fs[j] if friction.fs[j] > 0 else (fc1, fc2)[j] for j in (0, 1)])
     on = (eps > 0) & (level > 0)
     if not on.any():

@@ -749,10 +749,8 @@ class Scenario(BaseModel):
             from armlab.model.dynamics import plant_row
             from armlab.model.unmodelled import friction_step_problem
 
-            act = um.actuator
-            jr = (act.coefficients(0)[-1], act.coefficients(1)[-1])
-            why = friction_step_problem(plant_row(self.plant.arm()), um.friction, jr,
-                                        self.sim.config().h, self.sim.dt)  # fmt: skip
+            row = plant_row(self.plant.arm())
+            why = friction_step_problem(row, um, self.sim.config().h, self.sim.dt)
             if why:
                 raise _Invalid(("plant", "coulomb_eps"), why, um.friction.coulomb_eps, True)
         ref = self.to_reference()

@@ -495,11 +495,10 @@ def _simulate_group(
         seen_f: set = set()
         for k, r in enumerate(runs):
             check_friction(r.unmodelled.friction, (r.plant.fc1, r.plant.fc2), names[k])
-            fr, act = r.unmodelled.friction, r.unmodelled.actuator
-            if max(fr.coulomb_eps) > 0 and (r.plant, fr, act) not in seen_f:
-                seen_f.add((r.plant, fr, act))
-                jr = (act.coefficients(0)[-1], act.coefficients(1)[-1])
-                why = friction_step_problem(plant_row(r.plant), fr, jr, h, config.dt)
+            key = (r.plant, r.unmodelled.friction, r.unmodelled.actuator)
+            if max(key[1].coulomb_eps) > 0 and key not in seen_f:
+                seen_f.add(key)
+                why = friction_step_problem(plant_row(r.plant), r.unmodelled, h, config.dt)
                 if why:
                     raise ParameterError(f"`{names[k]}plant.coulomb_eps`: {why}")
         first: dict = {}  # each distinct actuator once, named by its first run
