@@ -138,13 +138,8 @@ def run_study(
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 res = simulate_batch(runs, config, record_stride=1, threads=threads, warn=False)
-            ref = None
-            if res.reference_table is not None and res.reference_table.shape[1] == res.t.size:
-                # (n_ref, n, 6) -> the angles (n, 2, N) of each run's reference
-                ref = res.reference_table[res.reference_index][:, :, 0:2].transpose(1, 2, 0)
-            ch = chattering_batch(
-                res.t, res.trajectories, config.transient, config.hf_cutoff, q_ref=ref
-            )
+            ch = chattering_batch(res.t, res.trajectories, config.transient, config.hf_cutoff,
+                                  q_ref=res.reference_angles())  # fmt: skip
             for p, k in enumerate(members):
                 i = idx[k]
                 values, _ = st.realise(i)

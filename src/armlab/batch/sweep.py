@@ -398,11 +398,8 @@ def _with_chattering(res, config):
     single run and the chattering study)."""
     from armlab.metrics import chattering_batch
 
-    ref = None
-    if res.reference_table is not None and res.reference_table.shape[1] == res.t.size:
-        ref = res.reference_table[res.reference_index][:, :, 0:2].transpose(1, 2, 0)
     ch = chattering_batch(res.t, res.trajectories, config.transient, config.hf_cutoff,
-                          q_ref=ref)  # fmt: skip
+                          q_ref=res.reference_angles())  # fmt: skip
     done = (res.status == 0)[:, None]
     metrics = {**res.metrics, **{k: np.where(done, v, np.nan) for k, v in ch.items()}}
     n = res.status.size  # the recording goes (as with record_stride = 0)

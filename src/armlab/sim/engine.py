@@ -213,6 +213,15 @@ class BatchResult:
     def n(self) -> int:
         return int(self.status.size)
 
+    def reference_angles(self) -> np.ndarray | None:
+        """The reference angles (rad) of each run at the recorded times, shape (n_rec, 2,
+        N) as ``q_ref`` of :func:`armlab.metrics.chattering_batch`; None unless every
+        control sample was recorded (the reference table is at the control instants)."""
+        table = self.reference_table
+        if table is None or self.reference_index is None or table.shape[1] != self.t.size:
+            return None
+        return table[self.reference_index][:, :, 0:2].transpose(1, 2, 0)
+
     @property
     def status_text(self) -> np.ndarray:
         """(N,) str -- how each run ended: ``finished``, ``diverged`` or ``state_limit``."""
