@@ -7,17 +7,25 @@ the random numbers, ...) are ordinary ``@njit(cache=True)`` functions of the pac
 numba's own rule would put their cache in a ``__pycache__`` folder beside the installed
 source (or in its user-wide folder when that is not writable).  :func:`install` puts a
 numba cache locator in front of numba's own, for the package's source files only, so that
-their cache lies in ``<root>/numba/<module folder>`` under the same :func:`cache_root` as
+their cache lies in ``<root>/numba/<digest>/<module folder>`` under the same :func:`cache_root` as
 the kernels: one folder to move (``ARMLAB_CACHE_DIR``), copy or delete.  Functions outside
 the package (the user's own) keep numba's rules, and so does everything when
 ``NUMBA_CACHE_DIR`` is set.
 
-numba checks each cached function against the content of its own source file only; the
+numba checks a cached function against the time stamp and size of its own source file
+only, not against the functions it calls or the numbers it reads from other modules.  An
+edit of ``numerics/fastmath.py`` alone (a ``git pull`` of a clone) would then leave the
+plant step's cached machine code, built from the old ``sincos``, in use.  The locator
+therefore puts the cache in a folder named by :func:`sources_digest`, a hash of every
+source file of the sub-packages that compiled code is built from (:data:`COMPILED_FROM`):
+a change to any of them starts a new folder, and the functions compile afresh.  The
 kernels' digests (:mod:`armlab.sim.kernels`) cover what the loops import.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
 from pathlib import Path
 
@@ -29,6 +37,40 @@ def cache_root() -> Path:
     """``$ARMLAB_CACHE_DIR``, or ``~/.cache/armlab``: the root of armlab's compile cache."""
     root = os.environ.get("ARMLAB_CACHE_DIR")
     return Path(root) if root else Path.home() / ".cache" / "armlab"
+
+
+#: The sub-packages whose files the package's compiled functions are built from: their own
+#: source, the numba functions they call and the module numbers (row offsets, coefficients)
+#: they read.
+COMPILED_FROM = ("control", "disturbance", "gym", "model", "numerics", "sim")
+
+
+def digest_sources(package: Path) -> str:
+    """A hash (16 hex digits) of the names and bytes of every ``.py`` file in the
+    :data:`COMPILED_FROM` sub-packages of the folder ``package``.
+
+    Parameters
+    ----------
+    package : Path
+        The folder of an ``armlab`` package.
+
+    Returns
+    -------
+    str
+    """
+    h = hashlib.sha1()
+    for sub in COMPILED_FROM:
+        for f in sorted(package.joinpath(sub).rglob("*.py")):
+            h.update(f.relative_to(package).as_posix().encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+@functools.cache
+def sources_digest() -> str:
+    """:func:`digest_sources` of this package (read once per process): the name of the
+    folder that holds the cache of its compiled functions."""
+    return digest_sources(PACKAGE)
 
 
 def install() -> bool:
@@ -58,14 +100,14 @@ def _locator_base():
 
 class ArmlabCacheLocator(*_locator_base()):
     """numba cache locator: a source file of the armlab package has its cache in
-    ``cache_root()/numba/armlab/<sub-package>`` (the root read when the function is
-    decorated, i.e. when its module is imported)."""
+    ``cache_root()/numba/<sources_digest()>/armlab/<sub-package>`` (the root read when the
+    function is decorated, i.e. when its module is imported)."""
 
     def __init__(self, py_func, py_file: str) -> None:
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
         rel = Path(py_file).resolve().parent.relative_to(PACKAGE.parent)
-        self._cache_path = str(cache_root() / "numba" / rel)
+        self._cache_path = str(cache_root() / "numba" / sources_digest() / rel)
 
     def get_cache_path(self) -> str:
         return self._cache_path
