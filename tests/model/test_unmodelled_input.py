@@ -4,7 +4,8 @@
   any simulation, by the scenario, by ``simulate`` / ``simulate_batch`` and by the CLI;
   the stated limits are checked against RK4 stepped by hand on ``x' = lambda x``.
 * Keys of a part that is off (``time_constant`` without ``model``, ...) are refused unless
-  the selector is written; a sweep over the selector still takes them.
+  the selector is written, in a scenario file and in the Python parts
+  (``Actuator(time_constant=...)``); a sweep over the selector still takes them.
 * ``sensor.counts_per_rev`` is a whole number.
 
 Nothing here runs the compiled loop: every refusal comes before it.
@@ -24,7 +25,7 @@ from armlab.cli import app
 from armlab.control import make_controller
 from armlab.errors import ParameterError, ScenarioError
 from armlab.model import TwoLinkArm
-from armlab.model.unmodelled import Actuator, Sensor, Unmodelled, step_problem
+from armlab.model.unmodelled import Actuator, Friction, Sensor, Unmodelled, step_problem
 from armlab.scenarios import load_scenario, validate
 from armlab.sim import Run, SimConfig, simulate, simulate_batch
 from armlab.sim.stability import RK4_REAL_LIMIT, rk4_factor, rk4_ray_limit
@@ -194,6 +195,40 @@ def test_a_key_of_a_part_that_is_off_is_refused(table, key, hint):
 )
 def test_a_written_selector_accepts_the_keys(table):
     validate(table)
+
+
+@pytest.mark.parametrize(
+    ("make", "key", "hint"),
+    [
+        (lambda: Actuator(time_constant=0.05), "actuator.time_constant", "model='first_order'"),
+        (lambda: Actuator(damping=0.5, rate_limit=100.0), "actuator.damping",
+         "model='second_order'"),
+        (lambda: Actuator(inductance=2e-3), "actuator.inductance", "model='dc_motor'"),
+        (lambda: Sensor(velocity_cutoff=50.0), "sensor.velocity_cutoff",
+         "velocity='difference'"),
+        (lambda: Friction(vs=[0.01, 0.05]), "plant.vs", "set fs"),
+    ],
+)  # fmt: skip
+def test_a_python_part_refuses_a_key_its_left_out_selector_does_not_read(make, key, hint):
+    # the dataclasses apply the scenario files' rule: the value would do nothing
+    with pytest.raises(ParameterError) as info:
+        make()
+    msg = str(info.value)
+    assert msg.startswith(f"`{key}` = ") and "would do nothing" in msg and hint in msg, msg
+
+
+def test_a_python_part_with_its_selector_given_takes_every_key():
+    assert Actuator(model="none", time_constant=0.05).model == "none"
+    assert Actuator(model="first_order", time_constant=0.05).time_constant == (0.05, 0.05)
+    assert Actuator(time_constant=0.005) == Actuator()  # the default value changes nothing
+    assert not Actuator().active and Actuator(rate_limit=100.0).active  # any model
+    assert Sensor(velocity="true", velocity_cutoff=50.0).velocity == "true"
+    assert Friction(fs=0.0, vs=0.05).vs == (0.05, 0.05) and Friction() == Friction(fs=0)
+    # what a part writes out reads back (every field given, the selector included)
+    um = Unmodelled(actuator=Actuator(model="second_order", damping=0.5),
+                    sensor=Sensor(velocity="difference", velocity_cutoff=20.0))  # fmt: skip
+    d = um.to_dict()
+    assert Actuator(**d["actuator"]) == um.actuator and Sensor(**d["sensor"]) == um.sensor
 
 
 def test_overrides_of_a_part_that_is_off_are_refused_and_written_files_read_back():

@@ -103,6 +103,36 @@ def whole_counts(name: str, v: Any) -> tuple[int, int]:
     return (out[0], out[1])
 
 
+def _selector_given(part: Any, name: str, default: Any) -> bool:
+    """Whether the selector ``name`` of ``part`` was given (not None); sets it to
+    ``default`` where it was not."""
+    if getattr(part, name) is None:
+        object.__setattr__(part, name, default)
+        return False
+    return True
+
+
+def _refuse_unselected(part: Any, section: str, selector: str, written: bool,
+                       default: Any, keys: dict[str, str]) -> None:
+    """Refuse a key of ``part`` that only one choice of ``selector`` reads, given away from
+    its default while ``selector`` was left out (``written`` False): it would silently do
+    nothing (``Actuator(time_constant=0.05)`` alone is no lag).  A ``selector`` given
+    explicitly, even as its ``default``, accepts every key, as in a scenario file
+    (:func:`armlab.scenarios.schema._unselected`).  ``keys`` maps each key to the setting
+    of ``selector`` that reads it (``"model='first_order'"``)."""
+    if written:
+        return
+    for key, setting in keys.items():
+        d = next(f.default for f in fields(part) if f.name == key)
+        if getattr(part, key) != (d, d):
+            raise ParameterError(
+                f"`{section}.{key}` = {getattr(part, key)!r} is set, but `{section}.{selector}` "
+                f"is not (its default {default!r} does not use `{key}`, so it would do "
+                f"nothing); set {setting}, or write {selector}={default!r} to keep the value "
+                "unused"
+            )
+
+
 @dataclass(frozen=True, kw_only=True)
 class Actuator:
     """The torque path from the command to the joint (per joint; scalars mean both joints).
@@ -110,8 +140,10 @@ class Actuator:
     Parameters
     ----------
     model : str
-        ``"none"`` (applied = command), ``"first_order"``, ``"second_order"`` or
-        ``"dc_motor"``.
+        ``"none"`` (applied = command, the default), ``"first_order"``,
+        ``"second_order"`` or ``"dc_motor"``.  Left out, a key that only another model
+        reads (``time_constant`` of ``"first_order"``, ...) must stay at its default:
+        it would do nothing (:class:`~armlab.errors.ParameterError`).
     time_constant : float or (float, float)
         s, > 0: ``T tau_a' = u - tau_a`` (first_order).
     natural_frequency, damping : float or (float, float)
@@ -129,7 +161,7 @@ class Actuator:
         mass matrix.
     """
 
-    model: str = "none"
+    model: str | None = None  # "none" (None: not given, see above)
     time_constant: Any = 0.005
     natural_frequency: Any = 300.0
     damping: Any = 0.7
@@ -143,6 +175,7 @@ class Actuator:
     current_loop_bandwidth: Any = 2000.0
 
     def __post_init__(self) -> None:
+        written = _selector_given(self, "model", "none")
         if self.model not in ACTUATOR_MODELS:
             raise ParameterError(
                 f"`actuator.model` must be one of {', '.join(ACTUATOR_MODELS)}, got {self.model!r}"
@@ -157,6 +190,11 @@ class Actuator:
             "rate_limit",
             _pair("actuator.rate_limit", self.rate_limit, low=0.0, strict=True, inf_ok=True),
         )
+        readers = {"time_constant": "first_order", "natural_frequency": "second_order",
+                   "damping": "second_order"}  # the rest: the DC motor's
+        _refuse_unselected(self, "actuator", "model", written, "none", {
+            f.name: f"model={readers.get(f.name, 'dc_motor')!r}" for f in fields(self)
+            if f.name not in ("model", "rate_limit")})  # fmt: skip
 
     @property
     def active(self) -> bool:
@@ -259,19 +297,22 @@ class Sensor:
     rate_noise : float or (float, float)
         rad/s, >= 0: standard deviation of Gaussian noise added to the rate the law gets.
     velocity : str
-        ``"true"`` (the plant's rate) or ``"difference"``: the backward difference of the
-        measured angle over a control period through a first-order low-pass filter.
+        ``"true"`` (the plant's rate, the default) or ``"difference"``: the backward
+        difference of the measured angle over a control period through a first-order
+        low-pass filter.
     velocity_cutoff : float or (float, float)
-        Hz, > 0: cut-off of that filter.
+        Hz, > 0: cut-off of that filter; away from its default only with ``velocity``
+        given (else it would do nothing: :class:`~armlab.errors.ParameterError`).
     """
 
     counts_per_rev: Any = 0
     angle_noise: Any = 0.0
     rate_noise: Any = 0.0
-    velocity: str = "true"
+    velocity: str | None = None  # "true" (None: not given, see above)
     velocity_cutoff: Any = 100.0
 
     def __post_init__(self) -> None:
+        written = _selector_given(self, "velocity", "true")
         if self.velocity not in VELOCITY_MODES:
             raise ParameterError(
                 f"`sensor.velocity` must be one of {', '.join(VELOCITY_MODES)}, "
@@ -287,6 +328,8 @@ class Sensor:
             "velocity_cutoff",
             _pair("sensor.velocity_cutoff", self.velocity_cutoff, low=0.0, strict=True),
         )
+        _refuse_unselected(self, "sensor", "velocity", written, "true",
+                           {"velocity_cutoff": "velocity='difference'"})  # fmt: skip
 
     @property
     def active(self) -> bool:
@@ -305,22 +348,27 @@ class Friction:
     Parameters
     ----------
     fs : float or (float, float)
-        N m, >= 0: static (breakaway) level, >= the arm's Coulomb level ``fc``; 0 = off.
+        N m, >= 0: static (breakaway) level, >= the arm's Coulomb level ``fc``; 0 = off
+        (the default).
     vs : float or (float, float)
-        rad/s, > 0: Stribeck velocity.
+        rad/s, > 0: Stribeck velocity; away from its default only with ``fs`` given
+        (else it would do nothing: :class:`~armlab.errors.ParameterError`).
     coulomb_eps : float or (float, float)
         rad/s, >= 0: regularisation velocity of the sign (0: the discontinuous sign).
     """
 
-    fs: Any = 0.0
+    fs: Any = None  # 0.0 (None: not given, see above)
     vs: Any = 0.01
     coulomb_eps: Any = 0.0
 
     def __post_init__(self) -> None:
+        written = _selector_given(self, "fs", 0.0)
         object.__setattr__(self, "fs", _pair("plant.fs", self.fs, low=0.0, strict=False))
         object.__setattr__(self, "vs", _pair("plant.vs", self.vs, low=0.0, strict=True))
         object.__setattr__(self, "coulomb_eps", _pair("plant.coulomb_eps", self.coulomb_eps,
                                                       low=0.0, strict=False))  # fmt: skip
+        _refuse_unselected(self, "plant", "fs", written, 0.0,
+                           {"vs": "fs (N m, >= the arm's Coulomb level fc)"})
 
     @property
     def active(self) -> bool:
