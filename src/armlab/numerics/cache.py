@@ -27,6 +27,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+from collections.abc import Iterable
 from pathlib import Path
 
 #: The folder of the armlab package (the source files whose cache :func:`install` moves).
@@ -45,9 +46,20 @@ def cache_root() -> Path:
 COMPILED_FROM = ("control", "disturbance", "gym", "model", "numerics", "sim")
 
 
+def digest_files(files: Iterable[Path], package: Path) -> str:
+    """SHA-1 (hex) of the paths relative to ``package`` and the bytes of ``files``, in the
+    order given: the digest of compiled code's sources (here and in
+    :mod:`armlab.sim.kernels`)."""
+    h = hashlib.sha1()
+    for f in files:
+        h.update(f.relative_to(package).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
 def digest_sources(package: Path) -> str:
-    """A hash (16 hex digits) of the names and bytes of every ``.py`` file in the
-    :data:`COMPILED_FROM` sub-packages of the folder ``package``.
+    """A hash (16 hex digits) of every ``.py`` file in the :data:`COMPILED_FROM`
+    sub-packages of the folder ``package`` (:func:`digest_files`).
 
     Parameters
     ----------
@@ -58,12 +70,8 @@ def digest_sources(package: Path) -> str:
     -------
     str
     """
-    h = hashlib.sha1()
-    for sub in COMPILED_FROM:
-        for f in sorted(package.joinpath(sub).rglob("*.py")):
-            h.update(f.relative_to(package).as_posix().encode())
-            h.update(f.read_bytes())
-    return h.hexdigest()[:16]
+    files = [f for sub in COMPILED_FROM for f in sorted(package.joinpath(sub).rglob("*.py"))]
+    return digest_files(files, package)[:16]
 
 
 @functools.cache

@@ -97,17 +97,15 @@ def _loop_sources_digest() -> str:
     """Hash of the loop's own sources (computed once per process)."""
     global _loop_digest
     if _loop_digest is None:
+        from armlab.numerics.cache import digest_files
+
         root = Path(__file__).resolve().parents[1]
         files = [root / "sim" / "loop.py", root / "sim" / "rk4.py", root / "sim" / "workspace.py",
                  root / "sim" / "plant_step.py", root / "model" / "dynamics.py",
                  root / "model" / "unmodelled.py", root / "model" / "sensing.py",
                  root / "disturbance" / "layout.py",
                  *sorted(root.joinpath("numerics").glob("*.py"))]  # fmt: skip
-        h = hashlib.sha1()
-        for f in files:
-            h.update(f.name.encode())
-            h.update(f.read_bytes())
-        _loop_digest = h.hexdigest()
+        _loop_digest = digest_files(files, root)
     return _loop_digest
 
 
