@@ -15,6 +15,8 @@ on this machine, for N = 1, 64, 1024, 16384 arms of ``armlab/ArmTrack-v0``
 * the residual mode (``residual="smc"``: the thesis SMC plus the action) at the largest N;
 * the scenario with a ``[sensor]`` (:data:`SENSOR`: encoder, noise on angle and rate,
   difference velocity) against without, at the largest N, timed alternately in this run;
+* ``precision="float32"`` (the plain arm's RK4 step in float32, 16 arms per AVX-512
+  vector) against the default float64, at the largest N, timed alternately in this run;
 * the scenario with everything of :data:`UNMODELLED` on (second-order actuator behind a
   rate limit, command delay 2, measurement delay 1, Stribeck friction with a regularised
   sign, and the sensor) against the plain scenario, at the largest N, timed alternately;
@@ -26,7 +28,7 @@ on this machine, for N = 1, 64, 1024, 16384 arms of ``armlab/ArmTrack-v0``
   whole step, at the largest N, timed alternately in this run.
 
     python benchmarks/gym.py [--sizes 1 64 1024 16384] [--seconds 1.0] [--physics-steps 10]
-                             [--only-unmodelled] [--only-action-check]
+                             [--only-unmodelled] [--only-precision] [--only-action-check]
 """
 
 from __future__ import annotations
@@ -80,19 +82,28 @@ UNMODELLED = {
 
 
 def rates_against_plain(
-    overrides: dict, n: int, seconds: float, physics_steps: int, rounds: int = 3
+    overrides: dict, n: int, seconds: float, physics_steps: int, rounds: int = 3, **kw
 ) -> tuple[float, float]:
     """Best env steps/s of the plain scenario and of it with ``overrides`` (:data:`SENSOR`,
-    :data:`UNMODELLED`) over ``rounds`` alternate timings (the best of each: on a shared
-    machine the slow ones are other work)."""
+    :data:`UNMODELLED`) and the environment arguments ``kw`` (``precision="float32"``)
+    over ``rounds`` alternate timings (the best of each: on a shared machine the slow
+    ones are other work)."""
     from armlab.scenarios import load_scenario
 
     changed = load_scenario(SCENARIO).with_overrides(overrides)
     plain, other = 0.0, 0.0
     for _ in range(rounds):
         plain = max(plain, armlab_vector(n, seconds, physics_steps)[0])
-        other = max(other, armlab_vector(n, seconds, physics_steps, scenario=changed)[0])
+        other = max(other, armlab_vector(n, seconds, physics_steps, scenario=changed, **kw)[0])
     return plain, other
+
+
+def precision_line(n: int, seconds: float, physics_steps: int) -> str:
+    """float32 against float64 physics at ``n`` arms, alternate timings."""
+    r64, r32 = rates_against_plain({}, n, seconds, physics_steps, precision="float32")
+    return (f"precision='float32' (the plain arm's RK4 step in float32), N={n}: "
+            f"{r32:,.0f} env steps/s against {r64:,.0f} /s in float64 (best of 3 alternate "
+            f"timings each), ratio {r32 / r64:.2f}")  # fmt: skip
 
 
 def sync_vector(n: int, seconds: float, physics_steps: int) -> tuple[float, int]:
@@ -234,6 +245,11 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="only the line of everything on against plain, at the largest N",
     )
+    p.add_argument(
+        "--only-precision",
+        action="store_true",
+        help="only the line of float32 against float64 physics, at the largest N",
+    )
     p.add_argument("--only-action-check", action="store_true",
                    help="only the cost of the actions' input check against the step, at the "
                         "largest N")  # fmt: skip
@@ -249,6 +265,9 @@ def main(argv: list[str] | None = None) -> None:
         t_check, t_step = single_action_check(ps, reps=3000)
         print(f"single environment: step {t_step * 1e6:.1f} us, its action's checks and "
               f"conversion {t_check * 1e6:.2f} us (ratio {t_check / t_step:.3f})")  # fmt: skip
+        return
+    if args.only_precision:
+        print(precision_line(max(args.sizes), args.seconds, ps))
         return
     if args.only_unmodelled:
         n = max(args.sizes)
@@ -293,6 +312,7 @@ def main(argv: list[str] | None = None) -> None:
           f"regularised sign, sensor), N={n}: {r_ext:,.0f} env steps/s against "
           f"{r_plain:,.0f} /s plain (best of 3 alternate timings each), ratio "
           f"{r_ext / r_plain:.2f}")  # fmt: skip
+    print(precision_line(n, args.seconds, ps))
     r_loop = batch_loop(n, ps)
     print(f"baseline, armlab's loop on the same work (simulate_batch, N={n}, smc each "
           f"{ps} RK4 steps, whole run in one call): {r_loop / ps:,.0f} 'env steps'/s "

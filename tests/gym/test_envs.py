@@ -198,14 +198,19 @@ UNMODELLED = {
 }  # fmt: skip
 
 
-@pytest.mark.parametrize("parts", [None, {f"sensor.{k}": v for k, v in SENSOR.items()},
-                                   UNMODELLED],
-                         ids=["true_state", "sensor", "actuator_delay_stribeck"])  # fmt: skip
+SENSOR_PARTS = {f"sensor.{k}": v for k, v in SENSOR.items()}
+
+
+@pytest.mark.parametrize(("parts", "precision"), [
+    (None, "float64"), (SENSOR_PARTS, "float64"), (UNMODELLED, "float64"),
+    ({**SENSOR_PARTS, "delay.command_periods": 2, "delay.measurement_periods": 1}, "float32"),
+], ids=["true_state", "sensor", "actuator_delay_stribeck", "sensor_delays_float32"])  # fmt: skip
 @pytest.mark.parametrize("env_id", armlab.gym.ENV_IDS)
-def test_vector_env_gives_the_transitions_of_single_envs_bit_for_bit(env_id, parts):
+def test_vector_env_gives_the_transitions_of_single_envs_bit_for_bit(env_id, parts, precision):
     n, steps = 5, 23
     scenario = short("thesis_dist3") if "Track" in env_id else Scenario.from_dict(REACH_SCENARIO)
-    kw = {"scenario": scenario, "max_episode_steps": 7, "physics_steps": 4}
+    kw = {"scenario": scenario, "max_episode_steps": 7, "physics_steps": 4,
+          "precision": precision}  # fmt: skip
     if parts is not None:  # the sensor's noise, and the law reading it in residual mode
         kw["scenario"] = scenario.with_overrides(parts)
         kw["residual"] = "smc"

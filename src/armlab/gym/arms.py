@@ -45,6 +45,9 @@ from armlab.sim.loop import _CP, _DPAR, _RS, CP_MAX
 
 #: Action scale (N m per unit action) when neither ``tau_max`` nor the scenario gives one.
 DEFAULT_TAU_MAX = 50.0
+#: The environments' ``precision`` choices: the plant's RK4 step in float64 (that of
+#: :func:`armlab.sim.simulate`, bit for bit) or float32 (:mod:`armlab.sim.rk4_float32`).
+PRECISIONS = ("float64", "float32")
 #: Largest ``|q2|`` (rad) of a sampled ArmReach target configuration.
 REACH_Q2_MAX = 0.9 * math.pi
 
@@ -323,13 +326,18 @@ class Arms:
         Number of arms.
     task : int
         :data:`armlab.gym.kernel.TRACK` or :data:`~armlab.gym.kernel.REACH`.
-    scenario, physics_steps, residual, tau_max, rewards, max_episode_steps
+    scenario, physics_steps, residual, tau_max, rewards, max_episode_steps, precision
         See :class:`armlab.gym.ArmTrackEnv`.
     """
 
     def __init__(self, n: int, task: int, *, scenario: Any, default_scenario: Any,
                  physics_steps: int | None, residual: Any, tau_max: Any,
-                 rewards: Rewards, max_episode_steps: int | None) -> None:  # fmt: skip
+                 rewards: Rewards, max_episode_steps: int | None,
+                 precision: str = "float64") -> None:  # fmt: skip
+        if not (isinstance(precision, str) and precision in PRECISIONS):
+            raise ParameterError(
+                f"`precision` must be one of {', '.join(map(repr, PRECISIONS))}, got {precision!r}"
+            )
         n = integer("num_envs", n)
         check_workspace(n)
         max_episode_steps = integer("max_episode_steps", max_episode_steps, none_ok=True)
@@ -340,6 +348,7 @@ class Arms:
             raise ParameterError(f"`rewards` must be an armlab.gym.Rewards, got {rewards!r}")
         self.n = int(n)
         self.task = task
+        self.precision = precision
         self._default = default_scenario
         self._physics_steps = physics_steps
         self._residual_arg = residual
@@ -378,6 +387,13 @@ class Arms:
             raise ParameterError(f"scenario `{sc.name}`: the reference is not finite")
         cd = compile_disturbances([run.disturbance], h=config.h, n_steps=n_ctrl * config.n_sub)
         upar, xflags = unmodelled_rows(run.unmodelled, run.plant, config.period)
+        if self.precision == "float32" and xflags[K.XF_PLANT]:
+            raise ParameterError(
+                f"`precision` = 'float32' steps the plain arm only (viscous and Coulomb "
+                f"friction included); scenario `{sc.name}` has an actuator, a rate limit, "
+                f"rotor inertia, Stribeck friction or a regularised sign, which the float64 "
+                f"step alone integrates: use precision='float64' (the default)"
+            )
         sens = sensor_rows(upar)
         X = new_extended(self.n, upar, xflags)
         lim = np.asarray(run.torque_limit, dtype=float)
@@ -496,7 +512,7 @@ class Arms:
                 np.ascontiguousarray(reset, dtype=np.bool_), bool(do_step), self.ref,
                 self.dtab, self.dflags, self.sens, self.xflags, c.h, c.n_sub, self.n_ctrl,
                 self.limits, self.task, self.weights, self.controller is not None,
-                self.law_fn, obs, rew, term, trunc)  # fmt: skip
+                self.precision == "float32", self.law_fn, obs, rew, term, trunc)  # fmt: skip
         run_step(args)
         return obs, rew, term, trunc
 

@@ -54,14 +54,14 @@ class _ArmEnv(gym.Env):
 
     def __init__(self, scenario: Any = None, *, physics_steps: int | None = 10,
                  residual: Any = None, tau_max: Any = None, rewards: Rewards | None = None,
-                 max_episode_steps: int | None = None,
+                 max_episode_steps: int | None = None, precision: str = "float64",
                  render_mode: str | None = None) -> None:  # fmt: skip
         check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self._arms = Arms(1, self.TASK, scenario=scenario, default_scenario=self.DEFAULT,
                           physics_steps=physics_steps, residual=residual, tau_max=tau_max,
-                          rewards=rewards or Rewards(),
-                          max_episode_steps=max_episode_steps)  # fmt: skip
+                          rewards=rewards or Rewards(), max_episode_steps=max_episode_steps,
+                          precision=precision)  # fmt: skip
         self.observation_space = observation_space()
         self.action_space = action_space()
         self._needs_reset = True
@@ -169,6 +169,12 @@ class ArmTrackEnv(_ArmEnv):
         Reward weights (``docs/gym.md``).
     max_episode_steps : int, optional
         Cut the episode shorter than the scenario's ``t_final`` (an integer >= 1).
+    precision : "float64" or "float32"
+        Arithmetic of the plant's RK4 step.  ``"float64"`` (default): that of
+        :func:`armlab.sim.simulate`, bit for bit.  ``"float32"``: about twice as fast per
+        RK4 step, the state rounded to float32 at every step (``docs/gym.md``,
+        *Precision*); the plain arm only (no actuator, rate limit, rotor inertia,
+        Stribeck friction or regularised sign).
     render_mode : None or "rgb_array"
 
     Bad values raise :class:`~armlab.errors.ParameterError` naming the argument, the

@@ -17,7 +17,9 @@ Per action, for every arm (:func:`step_arms`, blocks on numba threads):
    the law's torque in residual mode (0 otherwise), the law reading the measured state
    (below) in the state rows, as in the loop's ``control``;
 2. ``n_sub`` RK4 steps of ``h`` s, the disturbance evaluated at the stage times from its
-   parameters (:func:`armlab.gym.disturbance.disturbance_at`);
+   parameters (:func:`armlab.gym.disturbance.disturbance_at`); in float32 with
+   ``single`` (the environments' ``precision="float32"``, :mod:`armlab.sim.rk4_float32`:
+   the block's rows rounded into a float32 block, stepped there, the state written back);
 3. divergence (a state beyond the limits or not finite): the arm goes back to its state
    at the start of the period and its episode terminates;
 4. the step counter, the reference at the new instant, the sensor's measurement at the new
@@ -96,6 +98,7 @@ from armlab.sim.loop import (
     N_ROWS_ALL,
 )  # fmt: skip
 from armlab.sim.plant_step import rk4_block, rk4_block_ext
+from armlab.sim.rk4_float32 import F_ROWS, F_RS, load_block, rk4_block32, store_block
 from armlab.sim.workspace import _UD, _UP, _UR, _ZA, N_ROWS_EXT
 
 # ---- the environment's rows, after the loop's ---------------------------------------
@@ -332,12 +335,11 @@ def ext_rows(W, X, i0, nb, mode, mask):
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _step_block(
     b, WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags, h, n_sub,
-    n_ctrl, limits, task, weights, residual, law_fn, obs, rew, term, trunc,
+    n_ctrl, limits, task, weights, residual, single, law_fn, obs, rew, term, trunc,
 ):  # fmt: skip
-    # ``P`` is the block's persistent workspace; the physics runs in ``W``, a local array
-    # of constant shape holding the rows it needs (as the loop's block workspace: with
-    # compile-time row distances LLVM vectorises the RK4 loop without alias checks,
-    # which it does not do on a slice of ``WS``, whose strides are run-time values).
+    # ``P`` is the block's persistent workspace, in the loop's row map; the physics runs in
+    # ``W`` (below): ``P`` itself for the plain plant (no copies of its rows in and out,
+    # which cost a tenth of a step), else a local copy with the extended rows.
     P = WS[b]
     i0 = b * BLOCK
     nb = min(max(n - i0, 0), BLOCK)
@@ -349,8 +351,6 @@ def _step_block(
     n_tab = dtab.shape[0]
     q_lim = limits[0]
     qd_lim = limits[1]
-    # with the extended rows only where the extended plant step runs (90 kB, not 140 kB)
-    W = np.empty((N_ROWS_EXT if xflags[XF_PLANT] != 0 else N_ROWS_ALL, _RS))
     noisy = False  # noise on any signal
     sensing = False  # the measurement may differ from the true state
     for jt in range(2):
@@ -365,6 +365,9 @@ def _step_block(
     delayed = ext and (plant_ext or n_cd > 0)  # the plant's torque is X's _X_UD
     sensing = sensing or n_md > 0
     XB = X[b]
+    # (``rk4_block`` checks the row stride of what it gets, so its arm loops vectorise on
+    # ``P`` as on any block workspace; the copy's command rows hold the delayed command)
+    W = np.empty((N_ROWS_EXT, _RS)) if delayed else P
 
     def advance(j, m):
         """The disturbance (N m) of arm column ``j`` at half-step ``m`` into ``_DN*``, the
@@ -439,17 +442,11 @@ def _step_block(
     ok = np.ones(BLOCK, dtype=np.bool_)
     if do_step:
         # ---- 1. torque of the period ----
-        for j in range(nb):
-            i = i0 + j
-            a1 = clip(act[i, 0], -1.0, 1.0)
-            a2 = clip(act[i, 1], -1.0, 1.0)
-            P[_E_PREV, j] = P[_Q1, j]
-            P[_E_PREV + 1, j] = P[_Q2, j]
-            P[_E_PREV + 2, j] = P[_W1, j]
-            P[_E_PREV + 3, j] = P[_W2, j]
-            u1 = 0.0
-            u2 = 0.0
-            if residual:
+        for j in range(nb):  # the state at the period's start (restored on divergence)
+            for r in range(4):
+                P[_E_PREV + r, j] = P[_Q1 + r, j]
+        if residual:  # the law's torque into _UC (a loop of its own: the others vectorise)
+            for j in range(nb):
                 ts1 = P[_S1, j]
                 tc1 = P[_C1, j]
                 ts2 = P[_S2, j]
@@ -470,8 +467,14 @@ def _step_block(
                     P[_C1, j] = tc1
                     P[_S2, j] = ts2
                     P[_C2, j] = tc2
-                u1 = P[_UC, j]
-                u2 = P[_UC + 1, j]
+        for j in range(nb):
+            i = i0 + j
+            a1 = clip(act[i, 0], -1.0, 1.0)
+            a2 = clip(act[i, 1], -1.0, 1.0)
+            uc1 = P[_UC, j]  # (loaded, then selected: a conditional load keeps a loop scalar)
+            uc2 = P[_UC + 1, j]
+            u1 = uc1 if residual else 0.0
+            u2 = uc2 if residual else 0.0
             u1 = clip(u1 + P[_E_SCALE, j] * a1, -P[_TMAX, j], P[_TMAX, j])
             u2 = clip(u2 + P[_E_SCALE + 1, j] * a2, -P[_TMAX + 1, j], P[_TMAX + 1, j])
             P[_TAU1, j] = u1
@@ -481,28 +484,38 @@ def _step_block(
         # ---- 2. the plant over the period, in W (the disturbance at t is in _DA*) ----
         friction = False
         for j in range(nb):
-            for r in range(9):
-                W[_PL + r, j] = P[_PL + r, j]
-            for r in range(8):  # q1 q2 qd1 qd2 and the sines and cosines
-                W[_Q1 + r, j] = P[_Q1 + r, j]
-            W[_TAU1, j] = XB[_X_UD, j] if delayed else P[_TAU1, j]
-            W[_TAU2, j] = XB[_X_UD + 1, j] if delayed else P[_TAU2, j]
-            for r in range(6):  # the disturbance at t, t + h/2, t + h
-                W[_DA1 + r, j] = P[_DA1 + r, j]
-            if varying:
-                for r in range(26):
-                    W[_DPAR + r, j] = P[_DPAR + r, j]
             for r in range(5, 9):
-                friction = friction or W[_PL + r, j] != 0.0
+                friction = friction or P[_PL + r, j] != 0.0
+        if delayed:
+            for j in range(nb):
+                for r in range(9):
+                    W[_PL + r, j] = P[_PL + r, j]
+                for r in range(8):  # q1 q2 qd1 qd2 and the sines and cosines
+                    W[_Q1 + r, j] = P[_Q1 + r, j]
+                W[_TAU1, j] = XB[_X_UD, j]
+                W[_TAU2, j] = XB[_X_UD + 1, j]
+                for r in range(6):  # the disturbance at t, t + h/2, t + h
+                    W[_DA1 + r, j] = P[_DA1 + r, j]
+                if varying:
+                    for r in range(26):
+                        W[_DPAR + r, j] = P[_DPAR + r, j]
         if plant_ext:
             ext_rows(W, XB, i0, nb, 0, reset)
+        single = single and not plant_ext  # (the environment refuses the pair)
+        F = np.empty((F_ROWS, F_RS), dtype=np.float32)  # the plain arm in float32
+        if single:
+            load_block(F, W, nb, False)
         for sub in range(n_sub):
             if varying:
                 for j in range(nb):
                     m = 2 * (int(P[_E_K, j]) * n_sub + sub)
                     for mm in range(m + 1, m + 3):  # t + h/2, t + h (one copy of the code)
                         advance(j, mm)
-            if plant_ext:  # the loop's own RK4 steps: with the actuator state, or plain
+                if single:
+                    load_block(F, W, nb, True)
+            if single:
+                rk4_block32(F, nb, np.float32(h), friction)
+            elif plant_ext:  # the loop's own RK4 steps: with the actuator state, or plain
                 rk4_block_ext(W, nb, h)
             else:
                 rk4_block(W, nb, h, friction)
@@ -510,27 +523,35 @@ def _step_block(
                 for j in range(nb):
                     W[_DA1, j] = W[_DN1, j]
                     W[_DA2, j] = W[_DN2, j]
-        for j in range(nb):
-            for r in range(8):
-                P[_Q1 + r, j] = W[_Q1 + r, j]
-            for r in range(6):
-                P[_DA1 + r, j] = W[_DA1 + r, j]
+        if single:
+            store_block(W, F, nb)
+        if delayed:
+            for j in range(nb):
+                for r in range(8):
+                    P[_Q1 + r, j] = W[_Q1 + r, j]
+                for r in range(6):
+                    P[_DA1 + r, j] = W[_DA1 + r, j]
         # ---- 3. divergence, 4. counter and reference ----
+        n_bad = 0  # (branch-free, so that the loop vectorises; the rare diverged arms after)
         for j in range(nb):
-            ok[j] = (abs(P[_Q1, j]) <= q_lim and abs(P[_Q2, j]) <= q_lim
-                     and abs(P[_W1, j]) <= qd_lim and abs(P[_W2, j]) <= qd_lim)  # fmt: skip
-            if not ok[j]:
-                for r in range(4):
-                    P[_Q1 + r, j] = P[_E_PREV + r, j]
-                s1, c1 = sincos(P[_Q1, j])
-                s2, c2 = sincos(P[_Q2, j])
-                P[_S1, j] = s1
-                P[_C1, j] = c1
-                P[_S2, j] = s2
-                P[_C2, j] = c2
-            k = int(P[_E_K, j]) + 1
-            P[_E_K, j] = k
-            load_reference(j, k)
+            good = ((abs(P[_Q1, j]) <= q_lim) & (abs(P[_Q2, j]) <= q_lim)
+                    & (abs(P[_W1, j]) <= qd_lim) & (abs(P[_W2, j]) <= qd_lim))  # fmt: skip
+            ok[j] = good
+            n_bad += 0 if good else 1
+            P[_E_K, j] += 1.0
+        if n_bad > 0:
+            for j in range(nb):
+                if not ok[j]:
+                    for r in range(4):
+                        P[_Q1 + r, j] = P[_E_PREV + r, j]
+                    s1, c1 = sincos(P[_Q1, j])
+                    s2, c2 = sincos(P[_Q2, j])
+                    P[_S1, j] = s1
+                    P[_C1, j] = c1
+                    P[_S2, j] = s2
+                    P[_C2, j] = c2
+        for j in range(nb):
+            load_reference(j, int(P[_E_K, j]))
         if plant_ext:
             ext_rows(W, XB, 0, nb, 1, ok)
     # ---- new episodes ----
@@ -594,7 +615,7 @@ def _step_block(
 @njit(cache=True, parallel=True, nogil=True, error_model="numpy")
 def step_arms(
     WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags, h, n_sub, n_ctrl,
-    limits, task, weights, residual, law_fn, obs, rew, term, trunc,
+    limits, task, weights, residual, single, law_fn, obs, rew, term, trunc,
 ):  # fmt: skip
     """Advance (``do_step``) and/or reset (``reset[i]``) the first ``n`` arms of ``WS``.
 
@@ -640,6 +661,9 @@ def step_arms(
         ``W_D`` (1/m^2), ``W_FAIL`` (per action left in the episode).
     residual : bool
         Add the law's torque (``law_fn``, in the loop's form) to the action's.
+    single : bool
+        Step the plant in float32 (:mod:`armlab.sim.rk4_float32`; the plain arm only: not
+        with ``xflags[XF_PLANT]``), the state rounded to float32 at every RK4 step.
     obs : (n, OBS_SIZE) float32, rew : (n,) float64, term, trunc : (n,) bool
         Outputs, written for every arm (an arm neither reset nor stepped gets its current
         observation and reward 0).
@@ -647,18 +671,18 @@ def step_arms(
     n_blocks = (n + BLOCK - 1) // BLOCK
     for b in prange(n_blocks):
         _step_block(b, WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags,
-                    h, n_sub, n_ctrl, limits, task, weights, residual, law_fn,
+                    h, n_sub, n_ctrl, limits, task, weights, residual, single, law_fn,
                     obs, rew, term, trunc)  # fmt: skip
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def step_arms_serial(
     WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags, h, n_sub, n_ctrl,
-    limits, task, weights, residual, law_fn, obs, rew, term, trunc,
+    limits, task, weights, residual, single, law_fn, obs, rew, term, trunc,
 ):  # fmt: skip
     """:func:`step_arms` in the calling thread: for one block a parallel region only adds
     the wake-up of the worker threads."""
     for b in range((n + BLOCK - 1) // BLOCK):
         _step_block(b, WS, X, n, seeds, act, reset, do_step, ref, dtab, dflags, sens, xflags,
-                    h, n_sub, n_ctrl, limits, task, weights, residual, law_fn,
+                    h, n_sub, n_ctrl, limits, task, weights, residual, single, law_fn,
                     obs, rew, term, trunc)  # fmt: skip

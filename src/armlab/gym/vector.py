@@ -50,7 +50,7 @@ class ArmVectorEnv(VectorEnv):
     ----------
     num_envs : int
         Number of arms.
-    scenario, physics_steps, residual, tau_max, rewards, max_episode_steps, render_mode
+    scenario, physics_steps, residual, tau_max, rewards, max_episode_steps, precision, render_mode
         As :class:`armlab.gym.ArmTrackEnv`.
     """
 
@@ -65,12 +65,12 @@ class ArmVectorEnv(VectorEnv):
     def __init__(self, num_envs: int = 1, scenario: Any = None, *,
                  physics_steps: int | None = 10, residual: Any = None, tau_max: Any = None,
                  rewards: Rewards | None = None, max_episode_steps: int | None = None,
-                 render_mode: str | None = None) -> None:  # fmt: skip
+                 precision: str = "float64", render_mode: str | None = None) -> None:  # fmt: skip
         check_render_mode(render_mode, self.metadata["render_modes"])
         self._arms = Arms(num_envs, self.TASK, scenario=scenario, default_scenario=self.DEFAULT,
                           physics_steps=physics_steps, residual=residual, tau_max=tau_max,
-                          rewards=rewards or Rewards(),
-                          max_episode_steps=max_episode_steps)  # fmt: skip
+                          rewards=rewards or Rewards(), max_episode_steps=max_episode_steps,
+                          precision=precision)  # fmt: skip
         self.num_envs = self._arms.n
         self.render_mode = render_mode
         self.single_observation_space = observation_space()
