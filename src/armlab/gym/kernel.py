@@ -467,6 +467,11 @@ def _step_block(
                     P[_C1, j] = tc1
                     P[_S2, j] = ts2
                     P[_C2, j] = tc2
+        # (every arm has the action scale and torque limit of column 0: one scenario)
+        sc1 = P[_E_SCALE, 0]
+        sc2 = P[_E_SCALE + 1, 0]
+        lim1 = P[_TMAX, 0]
+        lim2 = P[_TMAX + 1, 0]
         for j in range(nb):
             i = i0 + j
             a1 = clip(act[i, 0], -1.0, 1.0)
@@ -475,8 +480,8 @@ def _step_block(
             uc2 = P[_UC + 1, j]
             u1 = uc1 if residual else 0.0
             u2 = uc2 if residual else 0.0
-            u1 = clip(u1 + P[_E_SCALE, j] * a1, -P[_TMAX, j], P[_TMAX, j])
-            u2 = clip(u2 + P[_E_SCALE + 1, j] * a2, -P[_TMAX + 1, j], P[_TMAX + 1, j])
+            u1 = clip(u1 + sc1 * a1, -lim1, lim1)
+            u2 = clip(u2 + sc2 * a2, -lim2, lim2)
             P[_TAU1, j] = u1
             P[_TAU2, j] = u2
         if delayed:  # the command delay; what enters the actuator (or the plain plant)
@@ -504,7 +509,7 @@ def _step_block(
         single = single and not plant_ext  # (the environment refuses the pair)
         F = np.empty((F_ROWS, F_RS), dtype=np.float32)  # the plain arm in float32
         if single:
-            load_block(F, W, nb, False)
+            load_block(F, W, nb, False, True)
         for sub in range(n_sub):
             if varying:
                 for j in range(nb):
@@ -512,7 +517,7 @@ def _step_block(
                     for mm in range(m + 1, m + 3):  # t + h/2, t + h (one copy of the code)
                         advance(j, mm)
                 if single:
-                    load_block(F, W, nb, True)
+                    load_block(F, W, nb, True, True)
             if single:
                 rk4_block32(F, nb, np.float32(h), friction)
             elif plant_ext:  # the loop's own RK4 steps: with the actuator state, or plain
@@ -622,7 +627,9 @@ def step_arms(
     Parameters
     ----------
     WS : (n_blocks, N_ROWS, _RS) float64
-        Persistent workspace (module docstring).
+        Persistent workspace (module docstring); every arm has the plant, torque limit
+        and action scale of the first (an environment's arms share one scenario), which
+        the step reads once per block.
     X : (n_blocks, rows, _RS) float64
         Persistent extended rows (actuator, delays, Stribeck; :func:`x_rows` rows, rows
         ``_X_*``); no rows and never read when ``xflags[XF_ON]`` is 0.
