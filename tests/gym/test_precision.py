@@ -68,7 +68,7 @@ def test_float32_block_step_is_the_float64_step_to_float32_rounding(plant):
     h = 1e-4
     W = _block(np.random.default_rng(1), plant)
     F = np.zeros((R.F_ROWS, R.F_RS), np.float32)
-    R.load_block(F, W, 64, False, False)
+    R.load_block(F, W, 64, False)
     W64 = W.copy()
     rk4_block(W64, 64, h, plant.b1 != 0.0 or plant.fc2 != 0.0)
     R.rk4_block32(F, 64, np.float32(h), plant.b1 != 0.0 or plant.fc2 != 0.0)

@@ -378,6 +378,17 @@ def _step_block(
             W[_DH1 + jt, j] = W[_DN1 + jt, j]
             W[_DN1 + jt, j] = disturbance_at(W, j, jt, seeds[i0 + j], m, h, dflags, tab)
 
+    def state_from(j, src):
+        """The state of arm column ``j`` from the 4 rows at ``src``, with its trig rows."""
+        for r in range(4):
+            P[_Q1 + r, j] = P[src + r, j]
+        s1, c1 = sincos(P[_Q1, j])
+        s2, c2 = sincos(P[_Q2, j])
+        P[_S1, j] = s1
+        P[_C1, j] = c1
+        P[_S2, j] = s2
+        P[_C2, j] = c2
+
     def load_reference(j, k):
         """The reference at sample ``k`` into the reference rows (ArmReach: the set-point)."""
         if task == TRACK:
@@ -487,10 +498,9 @@ def _step_block(
         if delayed:  # the command delay; what enters the actuator (or the plain plant)
             command_arms(P, XB, nb, n_cd)
         # ---- 2. the plant over the period, in W (the disturbance at t is in _DA*) ----
-        friction = False
-        for j in range(nb):
-            for r in range(5, 9):
-                friction = friction or P[_PL + r, j] != 0.0
+        friction = False  # (one plant for every arm: column 0's)
+        for r in range(5, 9):
+            friction = friction or P[_PL + r, 0] != 0.0
         if delayed:
             for j in range(nb):
                 for r in range(9):
@@ -507,9 +517,9 @@ def _step_block(
         if plant_ext:
             ext_rows(W, XB, i0, nb, 0, reset)
         single = single and not plant_ext  # (the environment refuses the pair)
-        F = np.empty((F_ROWS, F_RS), dtype=np.float32)  # the plain arm in float32
+        F = np.empty((F_ROWS if single else 0, F_RS), dtype=np.float32)  # float32 physics
         if single:
-            load_block(F, W, nb, False, True)
+            load_block(F, W, nb, False)
         for sub in range(n_sub):
             if varying:
                 for j in range(nb):
@@ -517,7 +527,7 @@ def _step_block(
                     for mm in range(m + 1, m + 3):  # t + h/2, t + h (one copy of the code)
                         advance(j, mm)
                 if single:
-                    load_block(F, W, nb, True, True)
+                    load_block(F, W, nb, True)
             if single:
                 rk4_block32(F, nb, np.float32(h), friction)
             elif plant_ext:  # the loop's own RK4 steps: with the actuator state, or plain
@@ -547,14 +557,7 @@ def _step_block(
         if n_bad > 0:
             for j in range(nb):
                 if not ok[j]:
-                    for r in range(4):
-                        P[_Q1 + r, j] = P[_E_PREV + r, j]
-                    s1, c1 = sincos(P[_Q1, j])
-                    s2, c2 = sincos(P[_Q2, j])
-                    P[_S1, j] = s1
-                    P[_C1, j] = c1
-                    P[_S2, j] = s2
-                    P[_C2, j] = c2
+                    state_from(j, _E_PREV)
         for j in range(nb):
             load_reference(j, int(P[_E_K, j]))
         if plant_ext:
@@ -563,16 +566,9 @@ def _step_block(
     for j in range(nb):
         if not reset[i0 + j]:
             continue
-        for r in range(4):
-            P[_Q1 + r, j] = P[_E_X0 + r, j]
+        state_from(j, _E_X0)
         for r in range(CS_MAX):
             P[_CS + r, j] = P[_E_CS0 + r, j]
-        s1, c1 = sincos(P[_Q1, j])
-        s2, c2 = sincos(P[_Q2, j])
-        P[_S1, j] = s1
-        P[_C1, j] = c1
-        P[_S2, j] = s2
-        P[_C2, j] = c2
         P[_E_K, j] = 0.0
         P[_TAU1, j] = 0.0
         P[_TAU2, j] = 0.0
@@ -629,7 +625,7 @@ def step_arms(
     WS : (n_blocks, N_ROWS, _RS) float64
         Persistent workspace (module docstring); every arm has the plant, torque limit
         and action scale of the first (an environment's arms share one scenario), which
-        the step reads once per block.
+        the step reads once per block (friction too).
     X : (n_blocks, rows, _RS) float64
         Persistent extended rows (actuator, delays, Stribeck; :func:`x_rows` rows, rows
         ``_X_*``); no rows and never read when ``xflags[XF_ON]`` is 0.

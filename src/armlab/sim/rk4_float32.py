@@ -278,12 +278,11 @@ def rk4_block32(F, nb, h, friction):
 
 
 @njit(cache=True, error_model="numpy")
-def load_block(F, W, nb, disturbance_only, one_plant):
+def load_block(F, W, nb, disturbance_only):
     """Round the rows of the first ``nb`` arms of a float64 block workspace ``W``
     (:mod:`armlab.sim.workspace`) into ``F``: plant, state and its trig values, torque and
-    disturbance, or (``disturbance_only``) the disturbance rows alone.  ``one_plant``:
-    every arm has the plant of column 0 (an environment's arms share one scenario), read
-    once instead of per arm."""
+    disturbance, or (``disturbance_only``) the disturbance rows alone.  Every arm has the
+    plant of column 0 (an environment's arms share one scenario): read once, not per arm."""
     nb = min(max(nb, 0), BLOCK)
     for j in range(nb):
         for r in range(6):
@@ -293,7 +292,7 @@ def load_block(F, W, nb, disturbance_only, one_plant):
     for r in range(9):
         p0 = W[_PL + r, 0]
         for j in range(nb):
-            F[F_PL + r, j] = p0 if one_plant else W[_PL + r, j]
+            F[F_PL + r, j] = p0
     for j in range(nb):
         for r in range(8):
             F[F_X + r, j] = W[_Q1 + r, j]
